@@ -1,0 +1,26 @@
+"""cse1: a MuJoCo sandbox of CyberShip Enterprise I for guidance, navigation and control.
+
+The physics is the 3DOF maneuvering model of Fleischer (NTNU 2020), eq. (3.1.5) with App. A,
+on MuJoCo's rigid body with exact added mass (:mod:`cse1.sim`). Frames: x North, y East,
+psi from North towards East; body x forward, y starboard; SI units, radians.
+"""
+
+from . import errors, frames, thrusters, vessel
+from .sim import SimResult, Simulator
+from .thrusters import ThrusterLayout, ThrusterLimits
+from .vessel import VesselParams
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Simulator",
+    "SimResult",
+    "VesselParams",
+    "ThrusterLayout",
+    "ThrusterLimits",
+    "errors",
+    "frames",
+    "thrusters",
+    "vessel",
+    "__version__",
+]

@@ -1,0 +1,57 @@
+"""Exceptions raised by cse1.
+
+Every error that bad input can cause is one of these, and its message names the offending
+value. They all derive from :class:`Cse1Error`, so ``except cse1.errors.Cse1Error`` catches
+everything the library raises on purpose. Where a builtin category fits, the error also
+derives from it (``ValueError``, ``FileNotFoundError``, ...), so generic handlers still work.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "Cse1Error",
+    "InputError",
+    "ShapeError",
+    "NonFiniteError",
+    "ParameterError",
+    "ModelError",
+    "ModelNotFoundError",
+    "SimulationDivergedError",
+    "SystemDependencyError",
+]
+
+
+class Cse1Error(Exception):
+    """Base class of all errors raised by cse1."""
+
+
+class InputError(Cse1Error, ValueError):
+    """A value passed to a cse1 function is not acceptable."""
+
+
+class ShapeError(InputError):
+    """An array argument has the wrong shape."""
+
+
+class NonFiniteError(InputError):
+    """An argument contains NaN or infinity."""
+
+
+class ParameterError(InputError):
+    """A parameter (time step, mass, gain, limit, ...) is out of its valid range."""
+
+
+class ModelError(Cse1Error):
+    """A MuJoCo model does not have what cse1 needs (joints, actuators, bodies)."""
+
+
+class ModelNotFoundError(ModelError, FileNotFoundError):
+    """The MJCF file given as the model does not exist."""
+
+
+class SimulationDivergedError(Cse1Error, FloatingPointError):
+    """The simulated state became non-finite or left the physically plausible range."""
+
+
+class SystemDependencyError(Cse1Error, RuntimeError):
+    """A system library (for example OSMesa for offscreen rendering) is missing."""

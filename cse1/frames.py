@@ -1,0 +1,72 @@
+"""The one place where cse1's North-East frames meet MuJoCo's z-up world.
+
+cse1 speaks the thesis' frames (section 2.1): the North-East(-Down) frame {n}, x North,
+y East, z down, heading psi from North towards East; the body frame {b}, x forward,
+y starboard, z down. MuJoCo's world is z-up; cse1 maps it as
+
+=================  =====================  ==========================
+quantity           {n} / {b} (cse1)       MuJoCo
+=================  =====================  ==========================
+world point        (x_N, y_E, z_D)        (x_N, -y_E, -z_D)   x North, y West, z up
+body vector        (fwd, stbd, down)      (fwd, -stbd, -down) x forward, y port, z up
+generalised coord  eta = (x, y, psi)      qpos of joints north, east, yaw
+=================  =====================  ==========================
+
+The MJCF joints are laid out (slide +x, slide -y, hinge about -z) so that the qpos of the
+hull is eta itself and its qvel is eta_dot; the functions below are the only conversions
+between the two conventions and are used by the simulator and the renderer alike.
+Every mapping here is its own inverse.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "ned_to_mujoco",
+    "mujoco_to_ned",
+    "body_to_mujoco",
+    "mujoco_to_body",
+    "heading_to_mujoco_quat",
+    "BODY_TO_MUJOCO",
+]
+
+#: Diagonal map of a {b} (or {n}) vector to MuJoCo's body (or world) frame: y and z flip.
+BODY_TO_MUJOCO = np.diag([1.0, -1.0, -1.0])
+
+
+def ned_to_mujoco(p) -> np.ndarray:
+    """World point or vector in {n} (x North, y East[, z down]) to MuJoCo world coordinates.
+
+    Accepts shape (2,), (3,) or (..., 2/3); a 2-vector gets z = 0 (the water surface).
+    """
+    p = np.asarray(p, dtype=float)
+    if p.shape[-1] == 2:
+        p = np.concatenate([p, np.zeros(p.shape[:-1] + (1,))], axis=-1)
+    return p * np.array([1.0, -1.0, -1.0])
+
+
+def mujoco_to_ned(p) -> np.ndarray:
+    """MuJoCo world point or vector to {n} (x North, y East, z down); inverse of the above."""
+    p = np.asarray(p, dtype=float)
+    return p * np.array([1.0, -1.0, -1.0])
+
+
+def body_to_mujoco(v) -> np.ndarray:
+    """Vector in {b} (x forward, y starboard, z down) to MuJoCo's body frame (y port, z up)."""
+    v = np.asarray(v, dtype=float)
+    return v * np.array([1.0, -1.0, -1.0])
+
+
+def mujoco_to_body(v) -> np.ndarray:
+    """Vector in MuJoCo's body frame to {b}; inverse of :func:`body_to_mujoco`."""
+    return body_to_mujoco(v)
+
+
+def heading_to_mujoco_quat(psi: float) -> np.ndarray:
+    """MuJoCo quaternion (w, x, y, z) of a body with heading psi [rad] in {n}.
+
+    A heading psi (clockwise seen from above) is a rotation by -psi about MuJoCo's +z.
+    """
+    half = -0.5 * float(psi)
+    return np.array([np.cos(half), 0.0, 0.0, np.sin(half)])

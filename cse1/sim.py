@@ -1,0 +1,692 @@
+"""MuJoCo physics of CSEI with the thesis' hydrodynamics, exact added mass included.
+
+MuJoCo integrates the rigid body (mass, inertia and the rigid-body Coriolis terms come from its
+own dynamics). A passive-force callback adds what the water does, so that the motion is that of
+the 3DOF maneuvering model (3.1.5) with App. A:
+
+    (M_RB + M_A) nu_dot + C_RB(nu) nu + C_A(nu) nu + D(nu) nu = tau            (3.1.5b)
+
+How added mass is made exact
+----------------------------
+MuJoCo alone would solve M_RB nu_dot + C_RB(nu) nu = tau_mj + tau_h for whatever force tau_h
+we add. Every force on the hull is known when MuJoCo calls ``mjcb_passive`` (velocity stage,
+before accelerations): the actuator forces follow from ``ctrl`` (motors with fixed gain), the
+user's direct body force tau is held by the :class:`Simulator` (and applied by the callback, in
+the body frame at every RK4 stage), and external ``qfrc_applied`` is an input. So the callback
+first solves the thesis model for the true acceleration
+
+    nu_dot* = M^-1 (tau_total - C(nu) nu - D(nu) nu)
+
+and then adds (besides the user's tau)
+
+    tau_h = -M_A nu_dot* - C_A(nu) nu - D(nu) nu,
+
+which makes M_RB nu_dot + C_RB nu = tau_total + tau_h hold with nu_dot = nu_dot* exactly: no
+lagged acceleration, no filter, stable for any added-mass ratio (Y_vdot is 70 % of m here).
+With MuJoCo's RK4 the callback runs at every stage, so the physics is RK4 of (3.1.5) itself.
+MuJoCo's rigid-body Coriolis is not added twice: only the added-mass part C_A enters tau_h.
+
+Callbacks are process-global
+----------------------------
+``mujoco.set_mjcb_passive`` holds one function for the whole process, and MuJoCo also calls it
+while it compiles any model (with an ``MjData`` that Python cannot see, which makes a Python
+callback fail the compile). So a simulator installs its callback only while it steps: the
+install-step-restore section is guarded by a process-wide lock, and whatever callback was
+installed before is put back afterwards. Any number of :class:`Simulator` objects coexist,
+interleaved in any order; closing one cannot affect another; models compile normally in
+between. For driving MuJoCo directly (``mujoco.mj_step(sim.model, sim.data)``), use
+``with sim.hydrodynamics_installed(): ...``.
+
+Frames: see :mod:`cse1.frames`; qpos of the hull is eta = [x_N, y_E, psi] and qvel is eta_dot.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import threading
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import mujoco
+import numpy as np
+
+from .errors import (
+    ModelError,
+    ModelNotFoundError,
+    ParameterError,
+    ShapeError,
+    SimulationDivergedError,
+)
+from .thrusters import ACTUATOR_NAMES, ThrusterLimits, saturate
+from .vessel import VesselParams, as_vector3, mass_matrix, rotation
+
+__all__ = ["Simulator", "SimResult", "default_model_path", "load_model"]
+
+_INTEGRATORS = {
+    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+}
+
+#: Speeds beyond these are not a 1 m model boat any more: the state is taken as diverged.
+MAX_SPEED = 50.0  # m/s
+MAX_YAW_RATE = 200.0  # rad/s
+MAX_DISTANCE = 1.0e6  # m
+
+
+def default_model_path() -> Path:
+    """Path of the CSEI MJCF (``mjcf/cse1.xml`` of the repository, or of the installed package)."""
+    here = Path(__file__).resolve().parent
+    candidates = (
+        here.parent / "mjcf" / "cse1.xml",  # source tree / editable install
+        Path(sys.prefix) / "share" / "cse1" / "mjcf" / "cse1.xml",  # wheel install (data-files)
+    )
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    raise ModelNotFoundError(f"cannot find the CSEI model cse1.xml (looked in {[str(c) for c in candidates]})")
+
+
+def load_model(path: str | os.PathLike | None = None) -> mujoco.MjModel:
+    """Load an MJCF file (default: CSEI) into a ``mujoco.MjModel`` with a clear error."""
+    p = default_model_path() if path is None else Path(path)
+    if not p.is_file():
+        raise ModelNotFoundError(f"model file not found: {str(p)!r}")
+    try:
+        return mujoco.MjModel.from_xml_path(str(p))
+    except ValueError as exc:  # MuJoCo's XML/compile errors
+        raise ModelError(f"MuJoCo could not load {str(p)!r}: {exc}") from exc
+
+
+# --------------------------------------------------------------------------------------------
+# the process-global passive callback, held only while a simulator steps
+# --------------------------------------------------------------------------------------------
+
+#: Serialises the install-step-restore sections of all simulators (the callback is global).
+_lock = threading.RLock()
+
+
+class _Installed:
+    """Context manager: ``mjcb_passive`` = ``handler`` inside, the previous callback after."""
+
+    __slots__ = ("handler", "chain", "previous")
+
+    def __init__(self, handler, chain: list) -> None:
+        self.handler = handler
+        self.chain = chain  # the handler hands foreign MjData over to chain[0]
+        self.previous = None
+
+    def __enter__(self):
+        _lock.acquire()
+        try:
+            self.previous = mujoco.get_mjcb_passive()
+            self.chain[0] = self.previous
+            mujoco.set_mjcb_passive(self.handler)
+        except BaseException:
+            _lock.release()
+            raise
+        return self
+
+    def __exit__(self, *exc) -> None:
+        try:
+            mujoco.set_mjcb_passive(self.previous)
+        finally:
+            self.previous = None
+            self.chain[0] = None
+            _lock.release()
+
+
+def _make_hydro_handler(
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    ctrl: np.ndarray,
+    qfrc_applied: np.ndarray,
+    qfrc_passive: np.ndarray,
+    dofs: tuple[int, int, int],
+    act_ids: tuple[int, ...],
+    b_e: np.ndarray,
+    clamp: np.ndarray,
+    tau_user: list,
+    p: VesselParams,
+    address: int,
+    chain: list,
+) -> Callable[[object, object], None]:
+    """Build the per-simulator callback body: scalar maths on precomputed constants.
+
+    It reads only views of the simulator's own ``MjData`` (captured here, so no lookup or
+    allocation beyond a few small lists happens in the hot path) and adds R(psi) tau_h to
+    ``qfrc_passive`` (see the module docstring for tau_h). Called for any other ``MjData`` (a
+    thread stepping another model meanwhile), it hands over to the callback it displaced.
+    """
+    ix, iy, ipsi = dofs
+    # M = M_RB + M_A and its inverse, as scalars (surge decouples: M has the structure of (A.1))
+    M = mass_matrix(p)
+    Minv = np.linalg.inv(M)
+    m11 = float(M[0, 0])
+    i11 = 1.0 / m11
+    i22, i23, i32, i33 = (float(Minv[1, 1]), float(Minv[1, 2]), float(Minv[2, 1]), float(Minv[2, 2]))
+    # added mass M_A (A.1)
+    a11, a22, a23, a32, a33 = -p.X_udot, -p.Y_vdot, -p.Y_rdot, -p.N_vdot, -p.N_rdot
+    # C(nu) of (A.2): c13 = -(m23 r + m22 v), c23 = m11 u ; C_A: c13A = Y_rdot r + Y_vdot v, c23A = -X_udot u
+    m22 = float(M[1, 1])
+    m23 = float(M[1, 2])
+    Xud, Yvd, Yrd = p.X_udot, p.Y_vdot, p.Y_rdot
+    # damping (A.4), with |u| in (A.4a)
+    Xu, Xuu, Xuuu = p.X_u, p.X_uu, p.X_uuu
+    Yv, Yvv, Yrv, Yvvv = p.Y_v, p.Y_vv, p.Y_rv, p.Y_vvv
+    Yr, Yvr, Yrr, Yrrr = p.Y_r, p.Y_vr, p.Y_rr, p.Y_rrr
+    Nv, Nvv, Nrv, Nvvv = p.N_v, p.N_vv, p.N_rv, p.N_vvv
+    Nr, Nvr, Nrr, Nrrr = p.N_r, p.N_vr, p.N_rr, p.N_rrr
+    # actuators: body-frame force per unit command (gain included) and clamp ranges
+    bX = [float(x) for x in b_e[0]]
+    bY = [float(x) for x in b_e[1]]
+    bN = [float(x) for x in b_e[2]]
+    lo = [float(x) for x in clamp[:, 0]]
+    hi = [float(x) for x in clamp[:, 1]]
+    acts = tuple(zip(act_ids, bX, bY, bN, lo, hi))
+    cos, sin, fabs = math.cos, math.sin, math.fabs
+
+    def handler(m, d) -> None:
+        if d._address != address:
+            prev = chain[0]
+            if prev is not None:
+                prev(m, d)
+            return
+        psi = qpos[ipsi]
+        c = cos(psi)
+        s = sin(psi)
+        qv = qvel.tolist()
+        xd = qv[ix]
+        yd = qv[iy]
+        r = qv[ipsi]
+        u = c * xd + s * yd
+        v = -s * xd + c * yd
+        # total body force: user tau + actuators (clamped like MuJoCo) + external qfrc_applied
+        tX, tY, tN = tau_user
+        X, Y, N = tX, tY, tN
+        cl = ctrl.tolist()
+        for k, fx, fy, fn, lo_k, hi_k in acts:
+            f = cl[k]
+            if f < lo_k:
+                f = lo_k
+            elif f > hi_k:
+                f = hi_k
+            if f:
+                X += fx * f
+                Y += fy * f
+                N += fn * f
+        qa = qfrc_applied.tolist()
+        ax, ay = qa[ix], qa[iy]
+        if ax or ay:
+            X += c * ax + s * ay
+            Y += -s * ax + c * ay
+        N += qa[ipsi]
+        # damping D(nu) nu, (A.3)-(A.4)
+        au = fabs(u)
+        av = fabs(v)
+        ar = fabs(r)
+        d11 = -Xu - Xuu * au - Xuuu * u * u
+        d22 = -Yv - Yvv * av - Yrv * ar - Yvvv * v * v
+        d23 = -Yr - Yvr * av - Yrr * ar - Yrrr * r * r
+        d32 = -Nv - Nvv * av - Nrv * ar - Nvvv * v * v
+        d33 = -Nr - Nvr * av - Nrr * ar - Nrrr * r * r
+        Du = d11 * u
+        Dv = d22 * v + d23 * r
+        Dr = d32 * v + d33 * r
+        # C(nu) nu, (A.2)
+        c13 = -(m23 * r + m22 * v)
+        c23 = m11 * u
+        Cu = c13 * r
+        Cv = c23 * r
+        Cr = -c13 * u - c23 * v
+        # true acceleration of (3.1.5b)
+        n1 = X - Cu - Du
+        n2 = Y - Cv - Dv
+        n3 = N - Cr - Dr
+        ud = i11 * n1
+        vd = i22 * n2 + i23 * n3
+        rd = i32 * n2 + i33 * n3
+        # C_A(nu) nu
+        c13a = Yrd * r + Yvd * v
+        c23a = -Xud * u
+        CAu = c13a * r
+        CAv = c23a * r
+        CAr = -c13a * u - c23a * v
+        # tau_h = -M_A nu_dot - C_A nu - D nu in {b}, plus the user's direct force (MuJoCo
+        # applies actuators and qfrc_applied itself); then R(psi) (.) in joint space
+        hx = tX - a11 * ud - CAu - Du
+        hy = tY - (a22 * vd + a23 * rd) - CAv - Dv
+        hn = tN - (a32 * vd + a33 * rd) - CAr - Dr
+        qfrc_passive[ix] += c * hx - s * hy
+        qfrc_passive[iy] += s * hx + c * hy
+        qfrc_passive[ipsi] += hn
+
+    return handler
+
+
+# --------------------------------------------------------------------------------------------
+# the simulator
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class SimResult:
+    """Time series of a simulation run.
+
+    Attributes
+    ----------
+    t : (n,) array, s
+    eta : (n, 3) array, [x_N m, y_E m, psi rad]   (psi not wrapped: continuous)
+    nu : (n, 3) array, [u m/s, v m/s, r rad/s] in {b}
+    tau : (n, 3) array, total thruster + direct force in {b} [N, N, N m] applied from t[k]
+    u : (n, 5) array, actuator commands after saturation [N] applied from t[k]
+    """
+
+    t: np.ndarray
+    eta: np.ndarray
+    nu: np.ndarray
+    tau: np.ndarray
+    u: np.ndarray = field(default_factory=lambda: np.zeros((0, 5)))
+
+
+class Simulator:
+    """CSEI on MuJoCo with the thesis' hydrodynamics (3.1.5, App. A).
+
+    Parameters
+    ----------
+    model : str, os.PathLike, mujoco.MjModel or None
+        MJCF path or a compiled model with CSEI's joints (``north``, ``east``, ``yaw``), hull
+        body (``hull``) and actuators (:data:`cse1.thrusters.ACTUATOR_NAMES`). Default: the
+        bundled ``mjcf/cse1.xml``. A given ``MjModel`` is modified in place (time step, mass
+        properties, control ranges).
+    dt : float
+        Physics time step [s] (Table 6.4.1: 0.01 s).
+    params : VesselParams
+        Hydrodynamic and rigid-body parameters. The hull's mass, CG and inertia in the MuJoCo
+        model are set from these, so the physics and the equations never disagree.
+    limits : ThrusterLimits
+        Thrust limits; actuator control ranges are set from them.
+    hydrodynamics : bool
+        If False, no callback is registered: a bare rigid body in vacuum (for benchmarks and
+        for lessons that compare).
+    integrator : {"RK4", "Euler", "implicit", "implicitfast"}
+        MuJoCo integrator. RK4 (default) reproduces (3.1.5) to ~1e-10 m over 100 s; the
+        semi-implicit Euler integrator is first order and does not.
+
+    Notes
+    -----
+    ``step(tau, u)`` applies ``tau`` (a body-frame force [X, Y, N]) and the thruster commands
+    ``u`` for one step; ``None`` means zero. ``tau`` is held constant *in the body frame*
+    through the RK4 stages, like the thesis model's input. Each VSP command (x, y) is limited to
+    the disc of radius ``limits.vsp_max`` and the BT to ``±limits.bt_max`` before it reaches
+    MuJoCo; :attr:`u` tells what was applied.
+    """
+
+    def __init__(
+        self,
+        model: str | os.PathLike | mujoco.MjModel | None = None,
+        dt: float = 0.01,
+        params: VesselParams | None = None,
+        limits: ThrusterLimits | None = None,
+        hydrodynamics: bool = True,
+        integrator: str = "RK4",
+    ) -> None:
+        if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating)):
+            raise ParameterError(f"dt must be a number of seconds, got {dt!r}")
+        if not math.isfinite(dt) or dt <= 0:
+            raise ParameterError(f"dt must be positive and finite, got {dt!r} s")
+        if dt > 0.5:
+            raise ParameterError(f"dt = {dt!r} s is too large for CSEI's dynamics (use <= 0.5 s)")
+        if integrator not in _INTEGRATORS:
+            raise ParameterError(f"integrator must be one of {sorted(_INTEGRATORS)}, got {integrator!r}")
+        self.params = VesselParams() if params is None else params
+        self.limits = ThrusterLimits() if limits is None else limits
+        if not isinstance(self.params, VesselParams):
+            raise ParameterError(f"params must be a VesselParams, got {type(self.params).__name__}")
+        if not isinstance(self.limits, ThrusterLimits):
+            raise ParameterError(f"limits must be a ThrusterLimits, got {type(self.limits).__name__}")
+
+        if isinstance(model, mujoco.MjModel):
+            m = model
+        elif model is None or isinstance(model, (str, os.PathLike)):
+            m = load_model(model)
+        else:
+            raise ModelError(f"model must be an MJCF path or a mujoco.MjModel, got {type(model).__name__}")
+        self._model = m
+        m.opt.timestep = float(dt)
+        m.opt.integrator = _INTEGRATORS[integrator]
+        self._dofs = self._find_joints(m)
+        self._hull = self._find_body(m, "hull")
+        self._act_ids = self._find_actuators(m)
+        self._set_mass_properties(m)
+        m.actuator_ctrlrange[list(self._act_ids)] = self.limits.ctrlrange()
+        m.actuator_ctrllimited[list(self._act_ids)] = 1
+
+        self._data = d = mujoco.MjData(m)
+        mujoco.mj_setConst(m, d)
+        self._b_e = self._actuator_matrix(m, d)
+        self._tau_user = [0.0, 0.0, 0.0]
+        self._u = np.zeros(5)
+        self._qpos = d.qpos
+        self._qvel = d.qvel
+        self._ctrl = d.ctrl
+        self._warnings0 = 0
+        self._closed = False
+        self.hydrodynamics = bool(hydrodynamics)
+        if self.hydrodynamics:
+            clamp = np.array(m.actuator_ctrlrange, dtype=float)
+            if m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CLAMPCTRL:
+                clamp[:] = [-np.inf, np.inf]
+            chain: list = [None]
+            handler = _make_hydro_handler(
+                d.qpos, d.qvel, d.ctrl, d.qfrc_applied, d.qfrc_passive,
+                self._dofs, self._act_ids, self._b_e, clamp, self._tau_user, self.params,
+                d._address, chain,
+            )
+            self._installed = _Installed(handler, chain)
+        else:
+            self._installed = None
+        self.reset()
+
+    # ---------------------------------------------------------------- model checks and set-up
+    @staticmethod
+    def _find_joints(m: mujoco.MjModel) -> tuple[int, int, int]:
+        want = {
+            "north": (mujoco.mjtJoint.mjJNT_SLIDE, (1.0, 0.0, 0.0)),
+            "east": (mujoco.mjtJoint.mjJNT_SLIDE, (0.0, -1.0, 0.0)),
+            "yaw": (mujoco.mjtJoint.mjJNT_HINGE, (0.0, 0.0, -1.0)),
+        }
+        dofs = []
+        for name, (jtype, axis) in want.items():
+            jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+            if jid < 0:
+                raise ModelError(f"model has no joint named {name!r} (CSEI needs north, east, yaw)")
+            if m.jnt_type[jid] != jtype or not np.allclose(m.jnt_axis[jid], axis):
+                raise ModelError(
+                    f"joint {name!r} must be a {'slide' if jtype == mujoco.mjtJoint.mjJNT_SLIDE else 'hinge'} "
+                    f"with axis {axis} (so that qpos = eta), got type {int(m.jnt_type[jid])} axis "
+                    f"{m.jnt_axis[jid].tolist()}"
+                )
+            dofs.append(int(m.jnt_dofadr[jid]))
+        if m.nv != 3:
+            raise ModelError(f"model must have exactly 3 degrees of freedom (surge, sway, yaw), has {m.nv}")
+        return tuple(dofs)  # type: ignore[return-value]
+
+    @staticmethod
+    def _find_body(m: mujoco.MjModel, name: str) -> int:
+        bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+        if bid < 0:
+            raise ModelError(f"model has no body named {name!r}")
+        return bid
+
+    @staticmethod
+    def _find_actuators(m: mujoco.MjModel) -> tuple[int, ...]:
+        ids = []
+        for name in ACTUATOR_NAMES:
+            aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+            if aid < 0:
+                raise ModelError(f"model has no actuator named {name!r} (needs {ACTUATOR_NAMES})")
+            plain = (
+                m.actuator_dyntype[aid] == mujoco.mjtDyn.mjDYN_NONE
+                and m.actuator_gaintype[aid] == mujoco.mjtGain.mjGAIN_FIXED
+                and m.actuator_biastype[aid] == mujoco.mjtBias.mjBIAS_NONE
+                and not m.actuator_forcelimited[aid]
+            )
+            if not plain:
+                raise ModelError(
+                    f"actuator {name!r} must be a plain motor (no dynamics, fixed gain, no bias, no "
+                    "forcerange): the added-mass callback has to know its force before MuJoCo does"
+                )
+            ids.append(aid)
+        if m.nu != len(ids):
+            raise ModelError(f"model must have exactly the actuators {ACTUATOR_NAMES}, has {m.nu}")
+        return tuple(ids)
+
+    def _set_mass_properties(self, m: mujoco.MjModel) -> None:
+        p, b = self.params, self._hull
+        i_cg = p.I_z - p.m * p.x_g**2  # parallel-axis theorem: Table A.1's I_z is about CO
+        m.body_mass[b] = p.m
+        m.body_ipos[b] = [p.x_g, 0.0, 0.0]
+        m.body_iquat[b] = [1.0, 0.0, 0.0, 0.0]
+        # roll and pitch have no joints; their inertias only need to be valid
+        m.body_inertia[b] = [0.25 * i_cg, i_cg, i_cg]
+
+    def _actuator_matrix(self, m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
+        """Body-frame generalised force per unit command of each actuator, from MuJoCo itself.
+
+        At eta = 0 the joint space is {b}; the moment arms times the gain give B_e.
+        """
+        d.qpos[:] = 0.0
+        d.qvel[:] = 0.0
+        mujoco.mj_forward(m, d)
+        moment = np.zeros((m.nu, m.nv))
+        mujoco.mju_sparse2dense(moment, d.actuator_moment, d.moment_rownnz, d.moment_rowadr, d.moment_colind)
+        gains = m.actuator_gainprm[:, 0]
+        b = (moment * gains[:, None]).T  # (nv, nu)
+        return b[list(self._dofs)][:, list(self._act_ids)]
+
+    # ---------------------------------------------------------------- state
+    @property
+    def model(self) -> mujoco.MjModel:
+        """The ``mujoco.MjModel`` (treat as read-only; its mass and ranges come from params)."""
+        return self._model
+
+    @property
+    def data(self) -> mujoco.MjData:
+        """The ``mujoco.MjData`` of this simulator."""
+        return self._data
+
+    @property
+    def dt(self) -> float:
+        """Time step [s]."""
+        return float(self._model.opt.timestep)
+
+    @property
+    def time(self) -> float:
+        """Simulation time [s]."""
+        return float(self._data.time)
+
+    @property
+    def eta(self) -> np.ndarray:
+        """Pose [x_N m, y_E m, psi rad] in {n} (psi continuous, not wrapped)."""
+        q = self._qpos
+        return np.array([q[self._dofs[0]], q[self._dofs[1]], q[self._dofs[2]]])
+
+    @property
+    def eta_dot(self) -> np.ndarray:
+        """d eta / dt = R(psi) nu [m/s, m/s, rad/s]."""
+        v = self._qvel
+        return np.array([v[self._dofs[0]], v[self._dofs[1]], v[self._dofs[2]]])
+
+    @property
+    def nu(self) -> np.ndarray:
+        """Body velocity [u m/s, v m/s, r rad/s] in {b} (x forward, y starboard)."""
+        eta = self.eta
+        return rotation(eta[2]).T @ self.eta_dot
+
+    @property
+    def u(self) -> np.ndarray:
+        """Actuator commands applied in the last step, after saturation [N], shape (5,)."""
+        return self._u.copy()
+
+    @property
+    def tau(self) -> np.ndarray:
+        """Total body force of the last step's inputs: B_e u + tau [N, N, N m]."""
+        return self._b_e @ self._u + np.array(self._tau_user)
+
+    @property
+    def thrust_matrix(self) -> np.ndarray:
+        """B_e of the model as MuJoCo sees it, shape (3, 5): tau = B_e u in {b}."""
+        return self._b_e.copy()
+
+    def reset(self, eta=(0.0, 0.0, 0.0), nu=(0.0, 0.0, 0.0)) -> None:
+        """Set the state: pose ``eta`` = (x_N, y_E, psi) in {n} and body velocity ``nu``; t = 0."""
+        self._check_open()
+        eta = as_vector3(eta, "eta")
+        nu = as_vector3(nu, "nu")
+        if np.any(np.abs(eta[:2]) > MAX_DISTANCE):
+            raise ParameterError(f"eta position {eta[:2].tolist()} m is out of range (|x|, |y| <= {MAX_DISTANCE:g})")
+        d = self._data
+        mujoco.mj_resetData(self._model, d)
+        qd = rotation(eta[2]) @ nu
+        for k, i in enumerate(self._dofs):
+            d.qpos[i] = eta[k]
+            d.qvel[i] = qd[k]
+        self._tau_user[:] = [0.0, 0.0, 0.0]
+        self._u[:] = 0.0
+        d.ctrl[:] = 0.0
+        mujoco.mj_forward(self._model, d)
+        self._warnings0 = int(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
+
+    # ---------------------------------------------------------------- stepping
+    def step(self, tau=None, u=None, n: int = 1) -> None:
+        """Advance ``n`` steps of ``dt`` with body force ``tau`` and thruster commands ``u``.
+
+        Parameters
+        ----------
+        tau : array_like (3,) or None
+            Body-frame generalised force [X N, Y N, N N m], applied directly (not through the
+            thrusters, so not limited). None = zero.
+        u : array_like (5,) or None
+            Extended thruster commands u_e = [VSP1 x, VSP1 y, VSP2 x, VSP2 y, BT y] [N] in {b};
+            saturated to the thrust limits. None = zero.
+        n : int
+            Number of steps with these inputs.
+        """
+        self._check_open()
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+            raise ParameterError(f"n must be a non-negative integer number of steps, got {n!r}")
+        tau_v = (0.0, 0.0, 0.0) if tau is None else tuple(as_vector3(tau, "tau").tolist())
+        if u is None:
+            u_v = np.zeros(5)
+        else:
+            u_v = saturate(u, self.limits)
+        self._tau_user[:] = tau_v
+        self._u[:] = u_v
+        d, m = self._data, self._model
+        d.ctrl[list(self._act_ids)] = u_v
+        step = mujoco.mj_step
+        if self._installed is None:
+            for _ in range(int(n)):
+                step(m, d)
+        else:
+            with self._installed:
+                for _ in range(int(n)):
+                    step(m, d)
+        self._check_state()
+
+    def hydrodynamics_installed(self):
+        """Context manager that installs this simulator's hydrodynamics callback.
+
+        For driving MuJoCo directly (``mujoco.mj_step(sim.model, sim.data)``,
+        ``mujoco.mj_forward``, rollouts) with the water's forces; :meth:`step` does this for
+        you. Other code's ``mjcb_passive`` is restored on exit.
+
+        Example
+        -------
+        >>> sim = Simulator()
+        >>> with sim.hydrodynamics_installed():
+        ...     for _ in range(100):
+        ...         mujoco.mj_step(sim.model, sim.data)
+        """
+        self._check_open()
+        if self._installed is None:
+            raise ModelError("this Simulator was made with hydrodynamics=False")
+        return self._installed
+
+    def _check_state(self) -> None:
+        d = self._data
+        bad_acc = int(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number) != self._warnings0
+        q = self._qpos.tolist()
+        v = self._qvel.tolist()
+        ix, iy, ip = self._dofs
+        ok = (
+            not bad_acc
+            and abs(q[ix]) < MAX_DISTANCE
+            and abs(q[iy]) < MAX_DISTANCE
+            and abs(q[ip]) < 1e6
+            and math.hypot(v[ix], v[iy]) < MAX_SPEED
+            and abs(v[ip]) < MAX_YAW_RATE
+        )
+        if not ok:
+            raise SimulationDivergedError(
+                f"simulation diverged at t = {d.time:.3f} s: eta = {[q[ix], q[iy], q[ip]]}, "
+                f"eta_dot = {[v[ix], v[iy], v[ip]]}"
+                + (" (MuJoCo reported a bad acceleration and reset the state)" if bad_acc else "")
+                + "; check the inputs, the parameters and dt"
+            )
+
+    def run(
+        self,
+        tau_fn: Callable[[float, np.ndarray, np.ndarray], object] | None = None,
+        T: float = 10.0,
+        u_fn: Callable[[float, np.ndarray, np.ndarray], object] | None = None,
+        progress: bool = False,
+    ) -> SimResult:
+        """Simulate ``T`` seconds from the current state with inputs from callables.
+
+        Parameters
+        ----------
+        tau_fn : callable ``(t, eta, nu) -> tau`` or None
+            Direct body force [X, Y, N] for the step starting at ``t`` (zero-order hold).
+        T : float
+            Duration [s]; rounded to a whole number of steps.
+        u_fn : callable ``(t, eta, nu) -> u`` or None
+            Thruster commands (5,) for the step starting at ``t``.
+        progress : bool
+            Print a progress line to stderr.
+
+        Returns
+        -------
+        SimResult
+            ``t``, ``eta``, ``nu`` at every step, including the start; ``tau`` and ``u`` hold
+            the inputs applied from each sample (the last row repeats the last input).
+        """
+        if isinstance(T, bool) or not isinstance(T, (int, float, np.floating)) or not math.isfinite(T) or T < 0:
+            raise ParameterError(f"T must be a non-negative number of seconds, got {T!r}")
+        nsteps = int(round(T / self.dt))
+        t = np.empty(nsteps + 1)
+        eta = np.empty((nsteps + 1, 3))
+        nu = np.empty((nsteps + 1, 3))
+        taus = np.zeros((nsteps + 1, 3))
+        us = np.zeros((nsteps + 1, 5))
+        every = max(1, nsteps // 20)
+        for k in range(nsteps + 1):
+            t[k], eta[k], nu[k] = self.time, self.eta, self.nu
+            if k == nsteps:
+                break
+            tau = None if tau_fn is None else tau_fn(t[k], eta[k].copy(), nu[k].copy())
+            u = None if u_fn is None else u_fn(t[k], eta[k].copy(), nu[k].copy())
+            self.step(tau, u)
+            taus[k], us[k] = self.tau, self._u
+            if progress and (k % every == 0):
+                print(f"\r  simulating {100 * k / nsteps:5.1f} %  (t = {t[k]:7.2f} s)", end="", file=sys.stderr)
+        if nsteps:
+            taus[-1], us[-1] = taus[-2], us[-2]
+        if progress:
+            print(f"\r  simulating 100.0 %  (t = {t[-1]:7.2f} s)", file=sys.stderr)
+        return SimResult(t=t, eta=eta, nu=nu, tau=taus, u=us)
+
+    # ---------------------------------------------------------------- lifetime
+    def _check_open(self) -> None:
+        if self._closed:
+            raise ModelError("this Simulator is closed")
+
+    def close(self) -> None:
+        """Release this simulator; further use raises. Other simulators are unaffected."""
+        self._installed = None
+        self._closed = True
+
+    def __enter__(self) -> "Simulator":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        state = "closed" if self._closed else f"t={self.time:.2f}s eta={np.round(self.eta, 3).tolist()}"
+        return f"<cse1.Simulator dt={self.dt} {state}>"
