@@ -579,6 +579,35 @@ class Simulator:
                     step(m, d)
         self._check_state()
 
+    def acceleration(self, tau=None, u=None) -> np.ndarray:
+        """Body acceleration nu_dot [m/s^2, m/s^2, rad/s^2] that MuJoCo computes now.
+
+        Runs MuJoCo's forward dynamics (``mj_forward``, hydrodynamics included) at the current
+        state with inputs ``tau`` and ``u`` as in :meth:`step`, without advancing time, and
+        converts MuJoCo's joint acceleration: q_ddot = R(psi) nu_dot + R(psi) S(r) nu.
+        The inputs become those of the next :meth:`step` only if passed there again.
+        """
+        self._check_open()
+        tau_v = (0.0, 0.0, 0.0) if tau is None else tuple(as_vector3(tau, "tau").tolist())
+        u_v = np.zeros(5) if u is None else saturate(u, self.limits)
+        saved_tau, saved_ctrl = list(self._tau_user), self._data.ctrl.copy()
+        d, m = self._data, self._model
+        try:
+            self._tau_user[:] = tau_v
+            d.ctrl[list(self._act_ids)] = u_v
+            if self._installed is None:
+                mujoco.mj_forward(m, d)
+            else:
+                with self._installed:
+                    mujoco.mj_forward(m, d)
+            qacc = np.array([d.qacc[i] for i in self._dofs])
+        finally:
+            self._tau_user[:] = saved_tau
+            d.ctrl[:] = saved_ctrl
+        nu = self.nu
+        psi = self.eta[2]
+        return rotation(psi).T @ qacc - np.array([-nu[2] * nu[1], nu[2] * nu[0], 0.0])
+
     def hydrodynamics_installed(self):
         """Context manager that installs this simulator's hydrodynamics callback.
 

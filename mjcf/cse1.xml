@@ -62,26 +62,27 @@
       <joint name="east" type="slide" axis="0 -1 0"/>
       <joint name="yaw" type="hinge" axis="0 0 -1"/>
       <!-- Table A.1: m = 14.11 kg, CG at x_g = 0.0375 m, I_z = 1.760 kg m^2 about CO, so
-           1.760 - 14.11 * 0.0375^2 = 1.740158 kg m^2 about the CG. Roll/pitch inertias do not
-           matter (no such joints) and are set to plausible values. -->
+           1.760 - 14.11 * 0.0375^2 = 1.740158 kg m^2 about the CG. Roll and pitch have no joints;
+           their inertias only need to be valid (cse1.Simulator sets the same values). -->
       <inertial pos="0.0375 0 0" mass="14.11" diaginertia="0.43503945 1.74015781 1.74015781"/>
 
       <!-- chase camera: behind and above the boat, looking forward -->
       <camera name="chase" pos="-3.2 0 1.6" xyaxes="0 -1 0 0.45 0 0.89" fovy="50"/>
 
-      <!-- hull of primitives: L = 1.105 m overall (x from -0.5525 to 0.5525), B = 0.248 m -->
-      <geom name="hull_mid" type="box" size="0.36425 0.124 0.055" pos="-0.06425 0 0.005"
+      <!-- hull of primitives: L = 1.105 m overall (x from -0.5525 to 0.5525), B = 0.248 m over the
+           fender band (hull 0.24 m below it) -->
+      <geom name="hull_mid" type="box" size="0.36425 0.12 0.055" pos="-0.06425 0 0.005"
             material="hull_red" contype="0" conaffinity="0"/>
-      <geom name="hull_bow" type="ellipsoid" size="0.2525 0.124 0.055" pos="0.30 0 0.005"
+      <geom name="hull_bow" type="ellipsoid" size="0.2485 0.12 0.055" pos="0.30 0 0.005"
             material="hull_red" contype="0" conaffinity="0"/>
-      <geom name="hull_stern" type="cylinder" size="0.124 0.055" pos="-0.4285 0 0.005"
+      <geom name="hull_stern" type="cylinder" size="0.12 0.055" pos="-0.4285 0 0.005"
             material="hull_red" contype="0" conaffinity="0"/>
       <!-- black fender band along the sheer line -->
-      <geom name="fender_mid" type="box" size="0.36425 0.128 0.012" pos="-0.06425 0 0.055"
+      <geom name="fender_mid" type="box" size="0.36425 0.124 0.012" pos="-0.06425 0 0.055"
             material="hull_black" contype="0" conaffinity="0"/>
-      <geom name="fender_bow" type="ellipsoid" size="0.2565 0.128 0.012" pos="0.30 0 0.055"
+      <geom name="fender_bow" type="ellipsoid" size="0.2525 0.124 0.012" pos="0.30 0 0.055"
             material="hull_black" contype="0" conaffinity="0"/>
-      <geom name="fender_stern" type="cylinder" size="0.128 0.012" pos="-0.4285 0 0.055"
+      <geom name="fender_stern" type="cylinder" size="0.124 0.012" pos="-0.4285 0 0.055"
             material="hull_black" contype="0" conaffinity="0"/>
       <geom name="deck" type="box" size="0.40 0.112 0.004" pos="-0.09 0 0.064"
             material="deck" contype="0" conaffinity="0"/>
