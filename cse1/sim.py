@@ -61,7 +61,7 @@ from .errors import (
     SimulationDivergedError,
 )
 from .thrusters import ACTUATOR_NAMES, ThrusterLimits, saturate
-from .vessel import VesselParams, as_vector3, mass_matrix, rotation
+from .vessel import VesselParams, as_floats, as_vector3, mass_matrix, rotation
 
 __all__ = ["Simulator", "SimResult", "default_model_path", "load_model"]
 
@@ -71,6 +71,8 @@ _INTEGRATORS = {
     "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
     "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
 }
+
+_ZERO5 = np.zeros(5)
 
 #: Speeds beyond these are not a 1 m model boat any more: the state is taken as diverged.
 MAX_SPEED = 50.0  # m/s
@@ -362,6 +364,8 @@ class Simulator:
         self._dofs = self._find_joints(m)
         self._hull = self._find_body(m, "hull")
         self._act_ids = self._find_actuators(m)
+        ids = list(self._act_ids)
+        self._act_index = slice(None) if ids == list(range(m.nu)) else ids
         self._set_mass_properties(m)
         m.actuator_ctrlrange[list(self._act_ids)] = self.limits.ctrlrange()
         m.actuator_ctrllimited[list(self._act_ids)] = 1
@@ -560,15 +564,12 @@ class Simulator:
         self._check_open()
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise ParameterError(f"n must be a non-negative integer number of steps, got {n!r}")
-        tau_v = (0.0, 0.0, 0.0) if tau is None else tuple(as_vector3(tau, "tau").tolist())
-        if u is None:
-            u_v = np.zeros(5)
-        else:
-            u_v = saturate(u, self.limits)
+        tau_v = (0.0, 0.0, 0.0) if tau is None else as_floats(tau, 3, "tau")
+        u_v = _ZERO5 if u is None else saturate(u, self.limits)
         self._tau_user[:] = tau_v
         self._u[:] = u_v
         d, m = self._data, self._model
-        d.ctrl[list(self._act_ids)] = u_v
+        d.ctrl[self._act_index] = u_v
         step = mujoco.mj_step
         if self._installed is None:
             for _ in range(int(n)):

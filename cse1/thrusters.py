@@ -27,7 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import NonFiniteError, ParameterError, ShapeError
+from .errors import ParameterError, ShapeError
+from .vessel import as_floats
 
 __all__ = [
     "ACTUATOR_NAMES",
@@ -123,18 +124,16 @@ def saturate(u, limits: ThrusterLimits = ThrusterLimits()) -> np.ndarray:
     -------
     numpy.ndarray, shape (5,)
     """
-    u = np.asarray(u, dtype=float)
-    if u.shape != (5,):
-        raise ShapeError(f"u must have shape (5,) (u_e of App. C), got shape {u.shape}")
-    if not np.all(np.isfinite(u)):
-        raise NonFiniteError(f"u must be finite, got {u.tolist()!r}")
-    out = u.copy()
+    out = as_floats(u, 5, "u")
+    vmax = limits.vsp_max
     for i in (0, 2):
         mag = math.hypot(out[i], out[i + 1])
-        if mag > limits.vsp_max:
-            out[i : i + 2] *= limits.vsp_max / mag
+        if mag > vmax:
+            k = vmax / mag
+            out[i] *= k
+            out[i + 1] *= k
     out[4] = min(max(out[4], -limits.bt_max), limits.bt_max)
-    return out
+    return np.array(out)
 
 
 def vsp_polar(u) -> np.ndarray:

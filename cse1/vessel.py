@@ -65,6 +65,7 @@ __all__ = [
     "acceleration",
     "eta_dot",
     "as_vector3",
+    "as_floats",
 ]
 
 
@@ -178,17 +179,29 @@ class VesselParams:
         return dataclasses.replace(self, **changes)
 
 
+def as_floats(value, n: int, name: str) -> list[float]:
+    """Return ``value`` as a list of ``n`` finite floats, or raise naming ``name``.
+
+    Fast for tuples, lists and 1-D arrays (used in the simulator's step path).
+    """
+    if isinstance(value, (str, bytes)):
+        raise ShapeError(f"{name} must be {n} numbers, got {value!r}")
+    try:
+        vals = [float(x) for x in value]
+    except (TypeError, ValueError):
+        shape = np.shape(value) if not isinstance(value, (int, float)) else ()
+        raise ShapeError(f"{name} must have shape ({n},), got {value!r} (shape {shape})") from None
+    if len(vals) != n:
+        raise ShapeError(f"{name} must have shape ({n},), got {len(vals)} values: {value!r}")
+    for x in vals:
+        if not math.isfinite(x):
+            raise NonFiniteError(f"{name} must be finite, got {vals!r}")
+    return vals
+
+
 def as_vector3(value, name: str) -> np.ndarray:
     """Return ``value`` as a finite float array of shape (3,), or raise naming ``name``."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ShapeError(f"{name} must be 3 numbers, got {value!r}") from exc
-    if arr.shape != (3,):
-        raise ShapeError(f"{name} must have shape (3,), got shape {arr.shape}: {value!r}")
-    if not np.all(np.isfinite(arr)):
-        raise NonFiniteError(f"{name} must be finite, got {arr.tolist()!r}")
-    return arr
+    return np.array(as_floats(value, 3, name))
 
 
 def rotation(psi: float) -> np.ndarray:
