@@ -12,7 +12,8 @@ MuJoCo alone would solve M_RB nu_dot + C_RB(nu) nu = tau_mj + tau_h for whatever
 we add. Every force on the hull is known when MuJoCo calls ``mjcb_passive`` (velocity stage,
 before accelerations): the actuator forces follow from ``ctrl`` (motors with fixed gain), the
 user's direct body force tau is held by the :class:`Simulator` (and applied by the callback, in
-the body frame at every RK4 stage), and external ``qfrc_applied`` is an input. So the callback
+the body frame at every RK4 stage), and external ``qfrc_applied`` and the hull's
+``xfrc_applied`` are inputs. So the callback
 first solves the thesis model for the true acceleration
 
     nu_dot* = M^-1 (tau_total - C(nu) nu - D(nu) nu)
@@ -148,6 +149,9 @@ def _make_hydro_handler(
     ctrl: np.ndarray,
     qfrc_applied: np.ndarray,
     qfrc_passive: np.ndarray,
+    xfrc_hull: np.ndarray,
+    xipos_hull: np.ndarray,
+    xpos_hull: np.ndarray,
     dofs: tuple[int, int, int],
     act_ids: tuple[int, ...],
     b_e: np.ndarray,
@@ -227,6 +231,15 @@ def _make_hydro_handler(
             X += c * ax + s * ay
             Y += -s * ax + c * ay
         N += qa[ipsi]
+        # a Cartesian wrench on the hull (xfrc_applied: MuJoCo world frame, at the CG)
+        xf = xfrc_hull.tolist()
+        if xf[0] or xf[1] or xf[5]:
+            fn_, fe = xf[0], -xf[1]  # world x = North, world y = West
+            ci, co = xipos_hull.tolist(), xpos_hull.tolist()
+            rn, re = ci[0] - co[0], co[1] - ci[1]  # CG relative to CO, in {n}
+            X += c * fn_ + s * fe
+            Y += -s * fn_ + c * fe
+            N += -xf[5] + rn * fe - re * fn_  # moment about -z (down) at CO
         # damping D(nu) nu, (A.3)-(A.4)
         au = fabs(u)
         av = fabs(v)
@@ -388,7 +401,7 @@ class Simulator:
             chain: list = [None]
             handler = _make_hydro_handler(
                 d.qpos, d.qvel, d.ctrl, d.qfrc_applied, d.qfrc_passive,
-                self._dofs, self._act_ids, self._b_e, clamp, self._tau_user, self.params,
+                d.xfrc_applied[self._hull], d.xipos[self._hull], d.xpos[self._hull], self._dofs, self._act_ids, self._b_e, clamp, self._tau_user, self.params,
                 d._address, chain,
             )
             self._installed = _Installed(handler, chain)

@@ -101,6 +101,40 @@ def test_raw_mujoco_stepping_inside_the_context_manager():
     assert mujoco.get_mjcb_passive() is None
 
 
+def test_external_wrenches_get_the_added_mass_too():
+    """qfrc_applied (joint space) and xfrc_applied (world wrench at the CG) on the hull move
+    the boat exactly as the same force given as body-frame tau."""
+    from cse1.frames import ned_to_mujoco
+    from cse1.vessel import rotation
+
+    psi = 0.6
+    tau_b = np.array([0.8, -0.3, 0.0])  # a pure force at the CG: N = x_g * Y about CO
+    p = VesselParams()
+    tau_co = tau_b + np.array([0.0, 0.0, p.x_g * tau_b[1]])
+
+    a = cse1.Simulator()
+    a.reset(eta=(0, 0, psi), nu=(0.2, 0.05, 0.1))
+    nu_dot_tau = a.acceleration(tau=tau_co)
+    b = cse1.Simulator()
+    b.reset(eta=(0, 0, psi), nu=(0.2, 0.05, 0.1))
+    b.data.qfrc_applied[:] = rotation(psi) @ tau_co
+    c = cse1.Simulator()
+    c.reset(eta=(0, 0, psi), nu=(0.2, 0.05, 0.1))
+    hull = mujoco.mj_name2id(c.model, mujoco.mjtObj.mjOBJ_BODY, "hull")
+    c.data.xfrc_applied[hull, :3] = ned_to_mujoco(rotation(psi) @ tau_b)
+    expected = cse1.vessel.acceleration((0.2, 0.05, 0.1), tau_co, p)
+    for sim in (a, b, c):
+        nu_dot = nu_dot_tau if sim is a else sim.acceleration()
+        np.testing.assert_allclose(nu_dot, expected, rtol=1e-10, atol=1e-13)
+    # over a step they differ only by how the force is held: in {b}, in world joint space,
+    # or at the CG, which turns with the hull
+    a.step(tau=tau_co)
+    b.step()
+    c.step()
+    np.testing.assert_allclose(b.nu, a.nu, atol=1e-6)  # O(|tau| r dt^2 / m)
+    np.testing.assert_allclose(c.nu, b.nu, atol=1e-6)  # the CG (point of action) turns with the hull
+
+
 def test_run_returns_consistent_time_series():
     sim = cse1.Simulator(dt=0.02)
     res = sim.run(tau_fn=lambda t, e, n: (1.0, 0.0, 0.1 * math.sin(t)), T=4.0)
