@@ -50,7 +50,7 @@
 
   <worldbody>
     <light name="sun" directional="true" pos="0 0 50" dir="0.2 -0.2 -1" diffuse="0.7 0.7 0.7"
-           specular="0.2 0.2 0.2" castshadow="true"/>
+           specular="0.2 0.2 0.2" castshadow="false"/>
     <!-- water surface z = 0; 600 m x 600 m (texrepeat 100 -> 6 m checker, 3 m squares) -->
     <geom name="water" type="plane" size="300 300 0.1" pos="0 0 0" material="water"
           contype="0" conaffinity="0"/>
@@ -71,32 +71,32 @@
 
       <!-- hull of primitives: L = 1.105 m overall (x from -0.5525 to 0.5525), B = 0.248 m over the
            fender band (hull 0.24 m below it) -->
-      <geom name="hull_mid" type="box" size="0.36425 0.12 0.055" pos="-0.06425 0 0.005"
+      <geom name="hull_mid" type="box" size="0.36425 0.12 0.06" pos="-0.06425 0 0.0"
             material="hull_red" contype="0" conaffinity="0"/>
-      <geom name="hull_bow" type="ellipsoid" size="0.2485 0.12 0.055" pos="0.30 0 0.005"
+      <geom name="hull_bow" type="ellipsoid" size="0.2485 0.12 0.06" pos="0.30 0 0.0"
             material="hull_red" contype="0" conaffinity="0"/>
-      <geom name="hull_stern" type="cylinder" size="0.12 0.055" pos="-0.4285 0 0.005"
+      <geom name="hull_stern" type="cylinder" size="0.12 0.06" pos="-0.4285 0 0.0"
             material="hull_red" contype="0" conaffinity="0"/>
       <!-- black fender band along the sheer line -->
-      <geom name="fender_mid" type="box" size="0.36425 0.124 0.012" pos="-0.06425 0 0.055"
+      <geom name="fender_mid" type="box" size="0.36425 0.124 0.012" pos="-0.06425 0 0.062"
             material="hull_black" contype="0" conaffinity="0"/>
-      <geom name="fender_bow" type="ellipsoid" size="0.2525 0.124 0.012" pos="0.30 0 0.055"
+      <geom name="fender_bow" type="ellipsoid" size="0.2525 0.124 0.012" pos="0.30 0 0.062"
             material="hull_black" contype="0" conaffinity="0"/>
-      <geom name="fender_stern" type="cylinder" size="0.124 0.012" pos="-0.4285 0 0.055"
+      <geom name="fender_stern" type="cylinder" size="0.124 0.012" pos="-0.4285 0 0.062"
             material="hull_black" contype="0" conaffinity="0"/>
-      <geom name="deck" type="box" size="0.40 0.112 0.004" pos="-0.09 0 0.064"
+      <geom name="deck" type="box" size="0.40 0.112 0.004" pos="-0.09 0 0.072"
             material="deck" contype="0" conaffinity="0"/>
       <!-- superstructure: wheelhouse forward of midship, deckhouse, funnel -->
-      <geom name="deckhouse" type="box" size="0.17 0.085 0.035" pos="0.02 0 0.103"
+      <geom name="deckhouse" type="box" size="0.17 0.085 0.035" pos="0.02 0 0.111"
             material="white" contype="0" conaffinity="0"/>
-      <geom name="wheelhouse" type="box" size="0.07 0.075 0.04" pos="0.12 0 0.178"
+      <geom name="wheelhouse" type="box" size="0.07 0.075 0.04" pos="0.12 0 0.186"
             material="white" contype="0" conaffinity="0"/>
-      <geom name="windows" type="box" size="0.072 0.077 0.012" pos="0.12 0 0.195"
+      <geom name="windows" type="box" size="0.072 0.077 0.012" pos="0.12 0 0.203"
             material="window" contype="0" conaffinity="0"/>
-      <geom name="funnel" type="cylinder" size="0.032 0.06" pos="-0.10 0 0.19"
+      <geom name="funnel" type="cylinder" size="0.032 0.06" pos="-0.10 0 0.198"
             material="funnel" contype="0" conaffinity="0"/>
       <!-- towing bitt aft -->
-      <geom name="bitt" type="cylinder" size="0.018 0.03" pos="-0.36 0 0.095"
+      <geom name="bitt" type="cylinder" size="0.018 0.03" pos="-0.36 0 0.103"
             material="hull_black" contype="0" conaffinity="0"/>
       <!-- thruster hardware below the hull (visual only) -->
       <geom name="vsp1_disc" type="cylinder" size="0.045 0.012" pos="-0.4574 0.055 -0.062"
@@ -107,10 +107,11 @@
             quat="0.70710678 0.70710678 0 0" material="thruster" contype="0" conaffinity="0"/>
 
       <!-- thruster sites, Table 6.2.1b in {b}: VSP1 (-0.4574, -0.055), VSP2 (-0.4574, 0.055),
-           BT (0.3875, 0); y flips sign in MuJoCo's body frame (y to port) -->
-      <site name="vsp1" pos="-0.4574 0.055 -0.05" size="0.01" rgba="0.2 0.8 0.2 1"/>
-      <site name="vsp2" pos="-0.4574 -0.055 -0.05" size="0.01" rgba="0.8 0.2 0.2 1"/>
-      <site name="bt" pos="0.3875 0 -0.02" size="0.01" rgba="0.9 0.9 0.2 1"/>
+           BT (0.3875, 0); y flips sign in MuJoCo's body frame (y to port). Site group 4 is
+           hidden in renders by default. -->
+      <site name="vsp1" pos="-0.4574 0.055 -0.05" size="0.01" rgba="0.2 0.8 0.2 1" group="4"/>
+      <site name="vsp2" pos="-0.4574 -0.055 -0.05" size="0.01" rgba="0.8 0.2 0.2 1" group="4"/>
+      <site name="bt" pos="0.3875 0 -0.02" size="0.01" rgba="0.9 0.9 0.2 1" group="4"/>
     </body>
   </worldbody>
 
