@@ -1,11 +1,13 @@
 """cse1: a MuJoCo sandbox of CyberShip Enterprise I for guidance, navigation and control.
 
 The physics is the 3DOF maneuvering model of Fleischer (NTNU 2020), eq. (3.1.5) with App. A,
-on MuJoCo's rigid body with exact added mass (:mod:`cse1.sim`). Frames: x North, y East,
+on MuJoCo's rigid body with exact added mass (:mod:`cse1.sim`); :mod:`cse1.reference` is the
+same model integrated by scipy; :mod:`cse1.manoeuvres` has turning-circle and zig-zag trials;
+:mod:`cse1.plots` (imported on demand: it loads matplotlib) draws North-up NE plots. Frames: x North, y East,
 psi from North towards East; body x forward, y starboard; SI units, radians.
 """
 
-from . import errors, frames, thrusters, vessel
+from . import errors, frames, manoeuvres, reference, thrusters, vessel
 from .sim import SimResult, Simulator
 from .thrusters import ThrusterLayout, ThrusterLimits
 from .vessel import VesselParams
@@ -20,6 +22,8 @@ __all__ = [
     "ThrusterLimits",
     "errors",
     "frames",
+    "manoeuvres",
+    "reference",
     "thrusters",
     "vessel",
     "__version__",
