@@ -2,10 +2,14 @@
 # Make sure the system libraries cse1 needs are present (fast when they are).
 #   libosmesa6: OSMesa, MuJoCo's offscreen software renderer (no display, no GPU).
 # As root: installs them with apt-get. Otherwise: prints the exact command and fails.
+# For tests: CSE1_ASSUME_MISSING="pkg ..." pretends those are missing, CSE1_ASSUME_NONROOT=1
+# pretends not to be root (nothing is installed then).
 set -euo pipefail
 
 missing=()
-if ! ldconfig -p 2>/dev/null | grep -q 'libOSMesa\.so'; then
+if [ -n "${CSE1_ASSUME_MISSING:-}" ]; then
+  read -r -a missing <<< "$CSE1_ASSUME_MISSING"
+elif ! ldconfig -p 2>/dev/null | grep -q 'libOSMesa\.so'; then
   missing+=(libosmesa6)
 fi
 if [ ${#missing[@]} -eq 0 ]; then
@@ -19,7 +23,7 @@ if ! command -v apt-get >/dev/null 2>&1; then
   exit 1
 fi
 
-if [ "$(id -u)" -ne 0 ]; then
+if [ "$(id -u)" -ne 0 ] || [ -n "${CSE1_ASSUME_NONROOT:-}" ]; then
   echo "cse1: missing system libraries: ${missing[*]} (OSMesa for offscreen rendering)." >&2
   echo "cse1: install them with:" >&2
   echo "" >&2
