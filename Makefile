@@ -36,6 +36,7 @@ test: setup
 
 bench: setup
 	$(PY) benchmarks/physics.py
+	$(PY) benchmarks/render.py
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache build *.egg-info

@@ -7,6 +7,7 @@ same model integrated by scipy; :mod:`cse1.manoeuvres` has turning-circle and zi
 psi from North towards East; body x forward, y starboard; SI units, radians.
 """
 
+from . import _gl  # noqa: F401  (must come first: chooses MUJOCO_GL before mujoco is imported)
 from . import errors, frames, manoeuvres, reference, thrusters, vessel
 from .sim import SimResult, Simulator
 from .thrusters import ThrusterLayout, ThrusterLimits

@@ -4,7 +4,11 @@ Commands
 --------
 demo
     Turning circle and zig-zag on the MuJoCo physics: prints their characteristic figures,
-    writes ``DIR/demo_manoeuvres.png`` and ``DIR/demo_figures.json``.
+    writes ``DIR/demo_manoeuvres.png`` (NE plots), ``DIR/demo_figures.json``, and, rendered
+    offscreen by MuJoCo, ``DIR/demo.mp4`` (both trials, chart view with a chase inset) and
+    ``DIR/demo.png`` (a still of the turning circle).
+video WHAT --out FILE
+    Render a video (``.mp4`` or ``.gif``) of ``demo`` (both trials), ``turning`` or ``zigzag``.
 
 Each command is a ``_cmd_<name>(args) -> int`` registered in :func:`build_parser`, so new
 commands are one subparser and one function.
@@ -80,26 +84,73 @@ def _finite_or_none(obj):
     return obj
 
 
-def _cmd_demo(args: argparse.Namespace) -> int:
+def _run_trials(settings: DemoSettings, progress: bool, which=("turning", "zigzag")):
+    """Run the demo's trials on the MuJoCo physics; returns {name: result}."""
     from .manoeuvres import turning_circle, zigzag
     from .sim import Simulator
 
+    out = {}
+    with Simulator(dt=settings.dt) as sim:
+        if "turning" in which:
+            out["turning"] = turning_circle(
+                sim, settings.turning_speed_command, settings.turn_command,
+                approach_time=settings.approach_time, progress=progress,
+            )
+        if "zigzag" in which:
+            out["zigzag"] = zigzag(
+                sim, settings.delta, settings.psi_switch_deg, settings.speed_command,
+                eta0=(0.0, 0.0, settings.zigzag_heading), approach_time=settings.approach_time, progress=progress,
+            )
+    return out
+
+
+def _trial_overlays(trial):
+    """Overlays of a trial video: the approach course as a WP path, start and execute as WPs."""
+    import numpy as np
+
+    from .overlays import Overlays
+
+    res = trial.sim
+    k = int(np.searchsorted(res.t, trial.t_execute))
+    start, execute = res.eta[0, :2], res.eta[k, :2]
+    psi0 = res.eta[k, 2]
+    ahead = execute + 3.0 * np.array([np.cos(psi0), np.sin(psi0)])
+    ov = Overlays(waypoints=np.vstack([start, execute, ahead]))
+    return lambda t, eta: ov
+
+
+def _write_trial_video(path, trials, *, fps, speed, view, inset, width, height, progress, still=None):
+    """Render the trials one after the other into one video; optionally save a still."""
+    from .render import VideoWriter, render_frames
+
+    n = 0
+    with VideoWriter(path, fps=fps) as w:
+        for name, trial in trials.items():
+            last = None
+            for frame in render_frames(
+                trial.sim, fps=fps, speed=speed, view=view, overlays_at=_trial_overlays(trial),
+                width=width, height=height, inset=inset, progress=f"rendering {name}" if progress else None,
+            ):
+                w.append(frame)
+                last = frame
+                n += 1
+            if still is not None and name == "turning" and last is not None:
+                from PIL import Image
+
+                Image.fromarray(last).save(still)
+    return n
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
     settings = demo_settings(args.quick)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     progress = not args.no_progress
     print(f"cse1 demo{' (quick)' if args.quick else ''}: manoeuvring trials on the MuJoCo physics, dt = {settings.dt} s")
-    with Simulator(dt=settings.dt) as sim:
-        turning = turning_circle(
-            sim, settings.turning_speed_command, settings.turn_command,
-            approach_time=settings.approach_time, progress=progress,
-        )
-        print(turning.summary())
-        zz = zigzag(
-            sim, settings.delta, settings.psi_switch_deg, settings.speed_command,
-            eta0=(0.0, 0.0, settings.zigzag_heading), approach_time=settings.approach_time, progress=progress,
-        )
-        print(zz.summary())
+    trials = _run_trials(settings, progress)
+    turning, zz = trials["turning"], trials["zigzag"]
+    print(turning.summary())
+    print(zz.summary())
 
     from .plots import plot_manoeuvres, plt
 
@@ -115,8 +166,42 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     }
     js = out / "demo_figures.json"
     js.write_text(json.dumps(_finite_or_none(figures), indent=2) + "\n")
-    print(f"wrote {png}")
-    print(f"wrote {js}")
+    written = [png, js]
+    if not args.no_video:
+        mp4, still = out / "demo.mp4", out / "demo.png"
+        q = args.quick
+        n = _write_trial_video(
+            mp4, trials, fps=10 if q else 30, speed=8 if q else 4, view="chart", inset="chase",
+            width=320 if q else 640, height=240 if q else 480, progress=progress, still=still,
+        )
+        written += [mp4, still]
+        print(f"rendered {n} frames offscreen (MUJOCO_GL = {_gl_backend()})")
+    for f in written:
+        print(f"wrote {f}")
+    return 0
+
+
+def _gl_backend() -> str:
+    from . import _gl
+
+    return _gl.backend() or "default"
+
+
+def _cmd_video(args: argparse.Namespace) -> int:
+    from .errors import ParameterError
+
+    if Path(args.out).suffix.lower() not in (".mp4", ".gif"):
+        raise ParameterError(f"--out must end in .mp4 or .gif, got {args.out!r}")
+    settings = demo_settings(args.quick)
+    which = ("turning", "zigzag") if args.what == "demo" else (args.what,)
+    progress = not args.no_progress
+    trials = _run_trials(settings, progress, which=which)
+    inset = None if args.inset == "none" else args.inset
+    n = _write_trial_video(
+        args.out, trials, fps=args.fps, speed=args.speed, view=args.view, inset=inset,
+        width=args.width, height=args.height, progress=progress,
+    )
+    print(f"wrote {args.out} ({n} frames at {args.fps:g} fps, {args.speed:g}x speed)")
     return 0
 
 
@@ -131,7 +216,21 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", default="out", metavar="DIR", help="output directory (default: out)")
     demo.add_argument("--quick", action="store_true", help="short version (coarser step, short approach)")
     demo.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
+    demo.add_argument("--no-video", action="store_true", help="skip the rendered video and still")
     demo.set_defaults(func=_cmd_demo)
+
+    video = sub.add_parser("video", help="render a video of a manoeuvre offscreen (MP4 or GIF)")
+    video.add_argument("what", choices=("demo", "turning", "zigzag"), help="what to show")
+    video.add_argument("--out", required=True, metavar="FILE", help="output file, .mp4 or .gif")
+    video.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
+    video.add_argument("--speed", type=float, default=2.0, help="simulated seconds per video second (default 2)")
+    video.add_argument("--view", choices=("chart", "chase", "top"), default="chart", help="camera (default chart)")
+    video.add_argument("--inset", choices=("chase", "top", "none"), default="chase", help="picture-in-picture")
+    video.add_argument("--width", type=int, default=640, help="frame width [px]")
+    video.add_argument("--height", type=int, default=480, help="frame height [px]")
+    video.add_argument("--quick", action="store_true", help="short trials (coarser step, short approach)")
+    video.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
+    video.set_defaults(func=_cmd_video)
     return parser
 
 

@@ -23,15 +23,26 @@ from .errors import NonFiniteError, ParameterError, ShapeError
 __all__ = ["TargetShip", "Overlays", "cell_centres", "as_points"]
 
 
-def as_points(value, name: str) -> np.ndarray:
-    """``value`` as a finite (n, 2) float array of North-East points, or a clear error."""
-    arr = np.asarray(value, dtype=float)
+def as_points(value, name: str, allow_empty: bool = False) -> np.ndarray:
+    """``value`` as a finite (n, 2) float array of North-East points (a read-only copy).
+
+    Raises ShapeError / NonFiniteError naming ``name``; ``allow_empty`` accepts no points.
+    """
+    try:
+        arr = np.array(value, dtype=float)  # a copy: later changes by the caller do not leak in
+    except (TypeError, ValueError):
+        raise ShapeError(f"{name} must be (n, 2) North-East points [m], got {value!r}") from None
+    if allow_empty and arr.size == 0:
+        arr = arr.reshape(0, 2)
     if arr.ndim == 1 and arr.size == 2:
         arr = arr.reshape(1, 2)
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise ShapeError(f"{name} must be (n, 2) North-East points [m], got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise NonFiniteError(f"{name} must be finite, found NaN or inf")
+    if arr.shape[0] == 0 and not allow_empty:
+        raise ShapeError(f"{name} must hold at least one point")
+    arr.setflags(write=False)
     return arr
 
 
@@ -81,7 +92,7 @@ class TargetShip:
         _positive(self.radius, "TargetShip.radius")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Overlays:
     """A snapshot of the guidance picture in {n}.
 
@@ -106,6 +117,9 @@ class Overlays:
         Radius of the detection region R_d around the own ship [m] (Table 6.4.1: 20 m).
     avoidance_regions : tuple of (n, 2) arrays
         Closed polygons [m] (later: the COLREGs avoidance regions of 4.2.5).
+
+    Arrays are copied and made read-only, so a snapshot never changes after it is made;
+    snapshots compare by identity (they hold arrays).
     """
 
     obstacles: np.ndarray | None = None
@@ -130,6 +144,8 @@ class Overlays:
                 if not np.all(np.isin(obs, (0, 1))):
                     raise ParameterError("obstacles must be a boolean grid (or 0/1), got other values")
                 obs = obs.astype(bool)
+            obs = obs.copy()
+            obs.setflags(write=False)
             object.__setattr__(self, "obstacles", obs)
         if self.target is not None:
             object.__setattr__(self, "target", _point(self.target, "target"))
@@ -144,7 +160,8 @@ class Overlays:
         object.__setattr__(self, "target_ships", ships)
         object.__setattr__(
             self, "target_ship_tracks",
-            tuple(as_points(tr, f"target_ship_tracks[{k}]") for k, tr in enumerate(self.target_ship_tracks)),
+            tuple(as_points(tr, f"target_ship_tracks[{k}]", allow_empty=True)
+                  for k, tr in enumerate(self.target_ship_tracks)),
         )
         if self.detection_radius is not None:
             object.__setattr__(self, "detection_radius", _positive(self.detection_radius, "detection_radius"))

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .errors import ParameterError
+
 __all__ = ["Element", "LEGEND", "rgba", "hex_color"]
 
 
@@ -32,13 +34,13 @@ LEGEND: dict[str, Element] = {
     "track": Element("vessel track", (0.12, 0.35, 0.75, 1.0), linestyle="-"),
     "target_ship": Element("target ship (TS)", (0.85, 0.15, 0.12, 1.0)),
     "target_ship_track": Element("TS track", (0.85, 0.15, 0.12, 1.0), linestyle="--"),
-    "obstacle": Element("obstructed cell", (0.25, 0.25, 0.27, 0.95)),
+    "obstacle": Element("obstructed cell", (0.22, 0.22, 0.24, 1.0)),
     "target": Element("target", (0.10, 0.65, 0.20, 1.0), marker="*", linestyle=""),
     "waypoint": Element("waypoints (WP)", (0.95, 0.55, 0.05, 1.0), marker="o", linestyle=""),
     "wp_path": Element("WP path", (0.95, 0.55, 0.05, 1.0), linestyle="--"),
     "path": Element("planned path", (0.70, 0.10, 0.65, 1.0), linestyle="-"),
     "detection_region": Element("detection region R_d", (0.30, 0.65, 0.95, 0.18), linestyle=":"),
-    "avoidance_region": Element("avoidance region", (0.95, 0.30, 0.25, 0.30)),
+    "avoidance_region": Element("avoidance region", (0.95, 0.80, 0.15, 0.35)),
 }
 
 
@@ -46,8 +48,8 @@ def rgba(name: str) -> tuple[float, float, float, float]:
     """RGBA of a legend element (KeyError names the known ones)."""
     try:
         return LEGEND[name].rgba
-    except KeyError:
-        raise KeyError(f"no legend element {name!r}; known: {sorted(LEGEND)}") from None
+    except (KeyError, TypeError):
+        raise ParameterError(f"no legend element {name!r}; known: {sorted(LEGEND)}") from None
 
 
 def hex_color(name: str) -> str:

@@ -38,7 +38,7 @@
     <texture name="water" type="2d" builtin="checker" rgb1="0.16 0.38 0.58" rgb2="0.18 0.42 0.62"
              width="300" height="300" mark="edge" markrgb="0.3 0.55 0.75"/>
     <!-- one checker square = 3 m, the thesis' grid cell (Table 6.4.1) -->
-    <material name="water" texture="water" texrepeat="100 100" reflectance="0.05"/>
+    <material name="water" texture="water" texrepeat="100 100" reflectance="0"/>
     <material name="hull_red" rgba="0.72 0.12 0.10 1"/>
     <material name="hull_black" rgba="0.08 0.08 0.09 1"/>
     <material name="deck" rgba="0.55 0.50 0.42 1"/>
@@ -67,7 +67,7 @@
       <inertial pos="0.0375 0 0" mass="14.11" diaginertia="0.43503945 1.74015781 1.74015781"/>
 
       <!-- chase camera: behind and above the boat, looking forward -->
-      <camera name="chase" pos="-3.2 0 1.6" xyaxes="0 -1 0 0.45 0 0.89" fovy="50"/>
+      <camera name="chase" pos="-2.4 0 1.1" xyaxes="0 -1 0 0.45 0 0.89" fovy="50"/>
 
       <!-- hull of primitives: L = 1.105 m overall (x from -0.5525 to 0.5525), B = 0.248 m over the
            fender band (hull 0.24 m below it) -->

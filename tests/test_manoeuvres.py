@@ -353,6 +353,29 @@ def test_demo_quick_writes_json_and_png(tmp_path, capsys):
         assert math.isfinite(zz[key]) and zz[key] > 0
     assert f"advance {tc['advance_m']:.3f} m" in out
     assert str(png) in out and str(js) in out
+    # the rendered video and still (offscreen MuJoCo)
+    from cse1.render import video_frame_count
+
+    mp4, still = tmp_path / "demo.mp4", tmp_path / "demo.png"
+    assert str(mp4) in out and str(still) in out
+    n = video_frame_count(mp4)
+    assert n > 50 and f"rendered {n} frames" in out
+    assert still.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_cli_video_writes_a_gif(tmp_path):
+    from cse1.render import video_frame_count
+
+    gif = tmp_path / "turn.gif"
+    args = ["video", "turning", "--quick", "--out", str(gif), "--fps", "2", "--speed", "20",
+            "--width", "96", "--height", "72", "--inset", "none", "--no-progress"]
+    assert main(args) == 0
+    assert video_frame_count(gif) >= 3
+
+
+def test_cli_video_rejects_a_bad_file_type(tmp_path, capsys):
+    assert main(["video", "zigzag", "--quick", "--out", str(tmp_path / "x.avi"), "--no-progress"]) == 2
+    assert "x.avi" in capsys.readouterr().err
 
 
 def test_python_dash_m_cse1_runs():
