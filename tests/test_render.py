@@ -240,3 +240,17 @@ def test_no_noise_at_interpreter_exit():
     assert "backend osmesa" in r.stdout
     r = _run_python("import cse1, os; print(os.environ['MUJOCO_GL'])", MUJOCO_GL="egl")
     assert r.stdout.strip() == "egl"  # the user's choice wins
+
+
+def test_show_video_embeds_for_notebooks(tmp_path):
+    pytest.importorskip("IPython")
+    from IPython.display import Image, Video
+
+    frames = [np.full((16, 16, 3), k * 20, dtype=np.uint8) for k in range(4)]
+    mp4 = render.write_video(frames, tmp_path / "a.mp4", fps=4)
+    gif = render.write_video(frames, tmp_path / "a.gif", fps=4)
+    v = render.show_video(mp4)
+    assert isinstance(v, Video) and "base64" in v._repr_html_()
+    assert isinstance(render.show_video(gif), Image)
+    with pytest.raises(ParameterError, match="no video file"):
+        render.show_video(tmp_path / "missing.mp4")
