@@ -9,7 +9,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.cse1-installed
 OUT    ?= out
 
-.PHONY: all demo test bench system setup clean help
+.PHONY: all demo test bench system setup clean help lessons student
 
 all: help
 
@@ -17,6 +17,8 @@ help:
 	@echo "make demo   - set up and run the demo (manoeuvres on the MuJoCo physics, plots in $(OUT)/)"
 	@echo "make test   - set up and run the test suite"
 	@echo "make bench  - run the benchmarks"
+	@echo "make lessons - open the course (JupyterLab on lessons/)"
+	@echo "make student - regenerate the student notebooks in lessons/ from course/solutions/"
 	@echo "make clean  - remove .venv, caches and $(OUT)/"
 
 $(STAMP): pyproject.toml scripts/bootstrap.sh
@@ -33,6 +35,12 @@ demo: setup
 
 test: setup
 	$(PY) -m pytest
+
+lessons: setup
+	$(VENV)/bin/jupyter lab --notebook-dir=lessons
+
+student: setup
+	$(PY) -m cse1 course build
 
 bench: setup
 	$(PY) benchmarks/physics.py
