@@ -15,6 +15,17 @@ from .vessel import VesselParams
 
 __version__ = "0.1.0"
 
+#: Submodules imported on first use (they load matplotlib, Pillow, OpenGL or Jupyter pieces).
+_LAZY = ("render", "plots", "overlays", "style", "course", "grading", "cli")
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'cse1' has no attribute {name!r}")
+
 __all__ = [
     "Simulator",
     "SimResult",

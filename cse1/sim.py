@@ -698,8 +698,10 @@ class Simulator:
         taus = np.zeros((nsteps + 1, 3))
         us = np.zeros((nsteps + 1, 5))
         every = max(1, nsteps // 20)
+        t0, dt = self.time, self.dt
         for k in range(nsteps + 1):
-            t[k], eta[k], nu[k] = self.time, self.eta, self.nu
+            # time from the step count, not MuJoCo's accumulated sum (which drifts by ~1e-12 s)
+            t[k], eta[k], nu[k] = t0 + k * dt, self.eta, self.nu
             if k == nsteps:
                 break
             tau = None if tau_fn is None else tau_fn(t[k], eta[k].copy(), nu[k].copy())

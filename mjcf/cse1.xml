@@ -86,6 +86,10 @@
             material="hull_black" contype="0" conaffinity="0"/>
       <geom name="deck" type="box" size="0.40 0.112 0.004" pos="-0.09 0 0.072"
             material="deck" contype="0" conaffinity="0"/>
+      <geom name="deck_bow" type="ellipsoid" size="0.235 0.112 0.004" pos="0.30 0 0.072"
+            material="deck" contype="0" conaffinity="0"/>
+      <geom name="deck_stern" type="cylinder" size="0.112 0.004" pos="-0.4285 0 0.072"
+            material="deck" contype="0" conaffinity="0"/>
       <!-- superstructure: wheelhouse forward of midship, deckhouse, funnel -->
       <geom name="deckhouse" type="box" size="0.17 0.085 0.035" pos="0.02 0 0.111"
             material="white" contype="0" conaffinity="0"/>
