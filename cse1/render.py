@@ -606,14 +606,16 @@ def _annotate(img: np.ndarray, ov: Overlays | None, *, time: float | None, north
     h, w = img.shape[:2]
     im = Image.fromarray(img)
     draw = ImageDraw.Draw(im, "RGBA")
-    fs = max(10, h // 36)
+    compact = h < 240 or w < 320  # small previews: North arrow and time only, no legend
+    fs = max(8, h // 36)
     font = _font(fs)
     # legend, top left
-    entries = _legend_entries(ov)
+    entries = [] if compact else _legend_entries(ov)
     pad, sw = fs // 2, fs
     box_w = int(fs * 11)
     box_h = pad * 2 + len(entries) * (fs + 4)
-    draw.rectangle([4, 4, 4 + box_w, 4 + box_h], fill=(255, 255, 255, 190))
+    if entries:
+        draw.rectangle([4, 4, 4 + box_w, 4 + box_h], fill=(255, 255, 255, 190))
     for k, name in enumerate(entries):
         el = style.LEGEND[name]
         y = 4 + pad + k * (fs + 4)
@@ -627,9 +629,12 @@ def _annotate(img: np.ndarray, ov: Overlays | None, *, time: float | None, north
         draw.polygon([(cx, top + 1.3 * fs), (cx - 0.7 * fs, top + 3.6 * fs), (cx, top + 3.0 * fs),
                       (cx + 0.7 * fs, top + 3.6 * fs)], fill=(20, 20, 20, 255))
         draw.text((cx - 0.35 * fs, top + 0.1 * fs), "N", fill=(20, 20, 20, 255), font=font)
-    caption = f"{view} view" + ("  (North up, East right)" if north_up else "")
+    caption = "" if compact else f"{view} view" + ("  (North up, East right)" if north_up else "")
     if time is not None:
         caption = f"t = {time:6.1f} s   " + caption
+    caption = caption.strip()
+    if not caption:
+        return np.asarray(im)
     draw.rectangle([4, h - fs - 10, 8 + int(0.62 * fs * len(caption)), h - 4], fill=(255, 255, 255, 190))
     draw.text((8, h - fs - 8), caption, fill=(20, 20, 20, 255), font=font)
     return np.asarray(im)

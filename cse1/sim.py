@@ -283,6 +283,27 @@ def _make_hydro_handler(
     return handler
 
 
+def _make_tau_handler(qpos, qfrc_passive, dofs, tau_user: list, address: int, chain: list):
+    """Callback of a simulator without hydrodynamics: only R(psi) tau, tau held in {b}."""
+    ix, iy, ipsi = dofs
+    cos, sin = math.cos, math.sin
+
+    def handler(m, d) -> None:
+        if d._address != address:
+            prev = chain[0]
+            if prev is not None:
+                prev(m, d)
+            return
+        psi = qpos[ipsi]
+        c, s = cos(psi), sin(psi)
+        X, Y, N = tau_user
+        qfrc_passive[ix] += c * X - s * Y
+        qfrc_passive[iy] += s * X + c * Y
+        qfrc_passive[ipsi] += N
+
+    return handler
+
+
 # --------------------------------------------------------------------------------------------
 # the simulator
 # --------------------------------------------------------------------------------------------
@@ -326,8 +347,8 @@ class Simulator:
     limits : ThrusterLimits
         Thrust limits; actuator control ranges are set from them.
     hydrodynamics : bool
-        If False, no callback is registered: a bare rigid body in vacuum (for benchmarks and
-        for lessons that compare).
+        If False, no water: a bare rigid body in vacuum (for benchmarks and for lessons that
+        compare). Thrusters and the direct force ``tau`` still act.
     integrator : {"RK4", "Euler", "implicit", "implicitfast"}
         MuJoCo integrator. RK4 (default) reproduces (3.1.5) to ~1e-10 m over 100 s; the
         semi-implicit Euler integrator is first order and does not.
@@ -407,6 +428,11 @@ class Simulator:
             self._installed = _Installed(handler, chain)
         else:
             self._installed = None
+        # without hydrodynamics, a light callback still applies the direct force tau
+        chain2: list = [None]
+        self._bare_installed = _Installed(
+            _make_tau_handler(d.qpos, d.qfrc_passive, self._dofs, self._tau_user, d._address, chain2), chain2
+        )
         self.reset()
 
     # ---------------------------------------------------------------- model checks and set-up
@@ -585,8 +611,13 @@ class Simulator:
         d.ctrl[self._act_index] = u_v
         step = mujoco.mj_step
         if self._installed is None:
-            for _ in range(int(n)):
-                step(m, d)
+            if any(tau_v):  # no water, but the direct force still acts (held in {b})
+                with self._bare_installed:
+                    for _ in range(int(n)):
+                        step(m, d)
+            else:
+                for _ in range(int(n)):
+                    step(m, d)
         else:
             with self._installed:
                 for _ in range(int(n)):
@@ -610,7 +641,8 @@ class Simulator:
             self._tau_user[:] = tau_v
             d.ctrl[list(self._act_ids)] = u_v
             if self._installed is None:
-                mujoco.mj_forward(m, d)
+                with self._bare_installed:
+                    mujoco.mj_forward(m, d)
             else:
                 with self._installed:
                     mujoco.mj_forward(m, d)

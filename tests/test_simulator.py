@@ -52,6 +52,21 @@ def test_interleaved_simulators_do_not_disturb_each_other():
     np.testing.assert_allclose(bare.eta, (2.0, 0.0, 0.0), atol=1e-9)
 
 
+def test_without_water_forces_still_act():
+    """hydrodynamics=False: a rigid body in vacuum, pushed by tau and by the thrusters."""
+    from cse1.vessel import rigid_body_mass_matrix
+
+    p = VesselParams()
+    bare = cse1.Simulator(hydrodynamics=False)
+    nu_dot = bare.acceleration(tau=(1.0, 0.0, 0.0))
+    np.testing.assert_allclose(nu_dot, np.linalg.solve(rigid_body_mass_matrix(p), [1.0, 0, 0]), atol=1e-12)
+    bare.step(tau=(1.0, 0.0, 0.0), n=100)  # 1 N for 1 s: u = 1 / m
+    assert bare.nu[0] == pytest.approx(1.0 / p.m, rel=1e-9)
+    bare.reset()
+    bare.step(u=(0.5, 0.0, 0.5, 0.0, 0.0), n=100)
+    assert bare.nu[0] == pytest.approx(1.0 / p.m, rel=1e-9)
+
+
 def test_closing_one_simulator_leaves_the_other_intact():
     a = cse1.Simulator()
     b = cse1.Simulator()
