@@ -9,6 +9,18 @@ demo
     ``DIR/demo.png`` (a still of the turning circle).
 video WHAT --out FILE
     Render a video (``.mp4`` or ``.gif``) of ``demo`` (both trials), ``turning`` or ``zigzag``.
+grade NOTEBOOK [--lesson NN] [--json FILE] [--timeout S] [--tests FILE.py]
+    Grade a student's notebook (its cells tagged ``exercise``) against the lesson's graded
+    tests (or those of ``--tests``); prints the report, ``--json`` writes Gradescope's
+    ``results.json``. Exit 0 when graded, whatever the score; 2 when it cannot be graded
+    (missing or unreadable file, unknown lesson).
+grade --folder DIR --csv FILE [--json FILE]
+    Grade every ``*.ipynb`` in DIR: one CSV row per notebook (``notebook, lesson, score,
+    max_score`` and one column per graded test), ``--json`` with all the reports. Exit 2 if
+    some notebook could not be graded (its row has score 0 and an empty lesson).
+course build [--check] [--solutions DIR] [--lessons DIR]
+    Generate the student notebooks ``lessons/NN_*.ipynb`` from ``course/solutions/``
+    (``--check``: only check that the committed ones are up to date).
 
 Each command is a ``_cmd_<name>(args) -> int`` registered in :func:`build_parser`, so new
 commands are one subparser and one function.
@@ -205,6 +217,115 @@ def _cmd_video(args: argparse.Namespace) -> int:
     return 0
 
 
+def _write_text(path, text: str) -> None:
+    from .errors import InputError
+
+    try:
+        Path(path).write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise InputError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
+
+
+def _print_report(report) -> None:
+    try:
+        print(report.text())
+    except UnicodeEncodeError:  # a terminal that cannot show the check marks
+        print(report.text(ascii=True))
+
+
+def _cmd_grade(args: argparse.Namespace) -> int:
+    from .errors import Cse1Error
+    from .grading import grade_notebook
+
+    parser = args.parser
+    if args.timeout is not None and not args.timeout > 0:
+        parser.error(f"--timeout must be > 0 seconds, got {args.timeout:g}")
+    if args.folder is not None:
+        if args.notebook is not None:
+            parser.error("give either NOTEBOOK or --folder DIR, not both")
+        if args.csv is None:
+            parser.error("--folder needs --csv FILE")
+        return _grade_folder(args)
+    if args.notebook is None:
+        parser.error("give the NOTEBOOK to grade (or --folder DIR --csv FILE)")
+    if args.csv is not None:
+        parser.error("--csv goes with --folder")
+    try:
+        report = grade_notebook(args.notebook, args.lesson, timeout_total=args.timeout, module=args.tests)
+    except Cse1Error as exc:
+        if args.json:  # Gradescope still shows the student why
+            _write_text(args.json, json.dumps({"score": 0.0, "output": f"could not grade: {exc}", "tests": []},
+                                              indent=2) + "\n")
+        raise
+    _print_report(report)
+    if args.json:
+        _write_text(args.json, json.dumps(report.to_gradescope(), indent=2, ensure_ascii=False) + "\n")
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _grade_folder(args: argparse.Namespace) -> int:
+    import csv
+    import io
+
+    from .errors import Cse1Error, InputError
+    from .grading import grade_notebook
+
+    folder = Path(args.folder)
+    if not folder.is_dir():
+        raise InputError(f"no folder {str(folder)!r} to grade")
+    notebooks = sorted(p for p in folder.glob("*.ipynb") if p.is_file())
+    if not notebooks:
+        raise InputError(f"no notebooks (*.ipynb) in {str(folder)!r}")
+    reports, failures = [], []
+    for nb in notebooks:
+        try:
+            r = grade_notebook(nb, args.lesson, timeout_total=args.timeout, module=args.tests)
+        except Cse1Error as exc:
+            failures.append((nb, str(exc)))
+            print(f"{nb.name}: not graded: {exc}", file=sys.stderr)
+            continue
+        reports.append(r)
+        print(f"{nb.name}: lesson {r.lesson}, {r.score:g}/{r.max_score:g} points")
+    names: list[str] = []
+    for r in reports:
+        names += [t.name for t in r.tests if t.name not in names]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["notebook", "lesson", "score", "max_score", *names])
+    rows = {nb.name: None for nb in notebooks}
+    for r in reports:
+        scores = {t.name: f"{t.score:g}" for t in r.tests}
+        rows[Path(r.notebook).name] = [Path(r.notebook).name, r.lesson, f"{r.score:g}", f"{r.max_score:g}",
+                                       *[scores.get(n, "") for n in names]]
+    for nb, _ in failures:
+        rows[nb.name] = [nb.name, "", "0", "", *["" for _ in names]]
+    for row in rows.values():
+        w.writerow(row)
+    _write_text(args.csv, buf.getvalue())
+    written = [args.csv]
+    if args.json:
+        doc = {"reports": [r.to_dict() for r in reports],
+               "not_graded": [{"notebook": nb.name, "error": msg} for nb, msg in failures]}
+        _write_text(args.json, json.dumps(doc, indent=2, ensure_ascii=False) + "\n")
+        written.append(args.json)
+    print(f"graded {len(reports)} of {len(notebooks)} notebooks")
+    for f in written:
+        print(f"wrote {f}")
+    return 2 if failures else 0
+
+
+def _cmd_course_build(args: argparse.Namespace) -> int:
+    from . import course
+
+    paths = course.build(solutions=args.solutions, lessons=args.lessons, check=args.check)
+    for p in paths:
+        print(f"{'up to date' if args.check else 'wrote'} {p}")
+    if args.check:
+        print(f"checked {len(paths)} student notebook{'s' if len(paths) != 1 else ''}: all up to date")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with one subparser per command."""
     parser = argparse.ArgumentParser(prog="cse1", description="CyberShip Enterprise I sandbox on MuJoCo")
@@ -231,6 +352,27 @@ def build_parser() -> argparse.ArgumentParser:
     video.add_argument("--quick", action="store_true", help="short trials (coarser step, short approach)")
     video.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
     video.set_defaults(func=_cmd_video)
+
+    grade = sub.add_parser("grade", help="grade a student's notebook (or a folder of them)")
+    grade.add_argument("notebook", nargs="?", metavar="NOTEBOOK", help="the notebook (.ipynb) to grade")
+    grade.add_argument("--folder", metavar="DIR", help="grade every *.ipynb in DIR (needs --csv)")
+    grade.add_argument("--lesson", metavar="NN", help="lesson id (default: from the file name, NN_name.ipynb)")
+    grade.add_argument("--json", metavar="FILE", help="write Gradescope results.json (with --folder: all reports)")
+    grade.add_argument("--csv", metavar="FILE", help="with --folder: write one row per notebook")
+    grade.add_argument("--timeout", type=float, default=300.0, metavar="S",
+                       help="time limit of grading one notebook [s] (default 300)")
+    grade.add_argument("--tests", metavar="FILE.py",
+                       help="graded tests module to use instead of the lesson's (for writing and testing tests)")
+    grade.set_defaults(func=_cmd_grade, parser=grade)
+
+    crs = sub.add_parser("course", help="course machinery (student notebooks from the solutions)")
+    crs_sub = crs.add_subparsers(dest="course_command", metavar="ACTION")
+    crs_sub.required = True
+    cbuild = crs_sub.add_parser("build", help="generate lessons/NN_*.ipynb from course/solutions/")
+    cbuild.add_argument("--check", action="store_true", help="only check that the student notebooks are up to date")
+    cbuild.add_argument("--solutions", metavar="DIR", help="solution notebooks (default: course/solutions)")
+    cbuild.add_argument("--lessons", metavar="DIR", help="student notebooks (default: lessons)")
+    cbuild.set_defaults(func=_cmd_course_build)
     return parser
 
 

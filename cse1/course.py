@@ -116,10 +116,19 @@ def fallback(student: Callable, reference: Callable, name: str | None = None) ->
     label = name or getattr(student, "__name__", "exercise")
     ref_label = f"{getattr(reference, '__module__', '')}.{getattr(reference, '__qualname__', 'reference')}".lstrip(".")
 
+    code = getattr(student, "__code__", None)
+
     def call(*args, **kwargs):
         try:
             return student(*args, **kwargs)
-        except NotImplementedError:
+        except NotImplementedError as exc:
+            # fall back only for the student's own stub, not for a NotImplementedError raised
+            # deeper down (e.g. by another unfinished function it calls)
+            tb = exc.__traceback__
+            while tb is not None and tb.tb_next is not None:
+                tb = tb.tb_next
+            if code is not None and tb is not None and tb.tb_frame.f_code is not code:
+                raise
             if label not in _NOTICED:
                 _NOTICED.add(label)
                 print(f"NOTICE: {label}() is not implemented yet; using the reference {ref_label}() "
@@ -210,7 +219,7 @@ def student_notebook(nb: dict, name: str = "notebook") -> dict:
                 raise CourseError(f"{name}, cell {k}: solution markers in a cell not tagged '{EXERCISE_TAG}'")
             cell["outputs"] = []
             cell["execution_count"] = None
-        elif BEGIN in src:
+        elif BEGIN in src or END in src:
             raise CourseError(f"{name}, cell {k}: solution markers in a {cell.get('cell_type')} cell")
         cell["source"] = src
         cell.get("metadata", {}).pop("execution", None)
@@ -250,6 +259,11 @@ def build(solutions: str | os.PathLike | None = None, lessons: str | os.PathLike
     sources = sorted(p for p in src_dir.glob("*.ipynb") if re.match(r"\d\d_", p.name))
     if not sources:
         raise CourseError(f"no lesson notebooks (NN_name.ipynb) in {str(src_dir)!r}")
+    if check:
+        expected = {p.name for p in sources}
+        stale = sorted(p.name for p in dst_dir.glob("*.ipynb") if re.match(r"\d\d_", p.name) and p.name not in expected)
+        if stale:
+            raise CourseError(f"student notebooks without a solution notebook in {str(dst_dir)!r}: {stale}")
     written = []
     for src in sources:
         nb = json.loads(src.read_text(encoding="utf-8"))

@@ -142,6 +142,10 @@ def test_build_writes_and_checks(tmp_path):
     (les / "00_demo.ipynb").write_text(json.dumps(_nb([_code("tampered", tags=["exercise"])])))
     with pytest.raises(CourseError, match="not what"):
         course.build(sol, les, check=True)
+    course.build(sol, les)
+    (les / "07_orphan.ipynb").write_text("{}")
+    with pytest.raises(CourseError, match="07_orphan"):
+        course.build(sol, les, check=True)
 
 
 def test_fallback_uses_the_reference_with_a_notice(capsys):
@@ -154,6 +158,16 @@ def test_fallback_uses_the_reference_with_a_notice(capsys):
     assert out.count("NOTICE: double()") == 1  # once, visibly
     g = course.fallback(lambda x: x + 1, lambda x: 2 * x)
     assert g(3) == 4  # a solved exercise is used as is
+
+    def unfinished_helper(x):
+        raise NotImplementedError("Exercise not done yet: helper")
+
+    def solved_but_calls_a_stub(x):
+        return unfinished_helper(x) + 1
+
+    h = course.fallback(solved_but_calls_a_stub, lambda x: 2 * x)
+    with pytest.raises(NotImplementedError, match="helper"):
+        h(3)  # not silently replaced by the reference
 
 
 def test_fast_mode(monkeypatch):
@@ -168,12 +182,10 @@ def test_fast_mode(monkeypatch):
 # --------------------------------------------------------------------------------------------
 
 
-@pytest.mark.skipif(not SOLUTIONS, reason="TEMPORARY: lessons not committed yet")
 def test_there_are_lessons():
     assert len(SOLUTIONS) >= 2, "course/solutions must hold the lesson notebooks 00 and 01"
 
 
-@pytest.mark.skipif(not SOLUTIONS, reason="TEMPORARY: lessons not committed yet")
 def test_committed_student_notebooks_are_generated():
     course.build(check=True)  # raises naming the notebook that differs
 
