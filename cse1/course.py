@@ -175,6 +175,11 @@ def stub_source(source: str, where: str = "cell") -> str:
                 raise CourseError(f"{where}, line {k}: nested '{BEGIN}'")
             inside, hints = True, []
             indent = line[: len(line) - len(line.lstrip())]
+            if not indent:
+                raise CourseError(
+                    f"{where}, line {k}: '{BEGIN}' at the top level of the cell; put solution regions "
+                    "inside function bodies, so that the stub raises when called, not when the cell runs"
+                )
             continue
         if stripped.startswith(END):
             if not inside:

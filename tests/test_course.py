@@ -88,9 +88,10 @@ def test_stub_source_replaces_regions_at_their_indentation():
 @pytest.mark.parametrize(
     "src, text",
     [
-        ("### BEGIN SOLUTION\nx = 1\n", "without"),
+        ("def f():\n    ### BEGIN SOLUTION\n    x = 1\n", "without"),
         ("x = 1\n### END SOLUTION\n", "without"),
-        ("### BEGIN SOLUTION\n### BEGIN SOLUTION\n### END SOLUTION\n", "nested"),
+        ("def f():\n    ### BEGIN SOLUTION\n    ### BEGIN SOLUTION\n    ### END SOLUTION\n", "nested"),
+        ("### BEGIN SOLUTION\nx = 1\n### END SOLUTION\n", "top level"),
     ],
 )
 def test_stub_source_rejects_broken_markers(src, text):
