@@ -143,6 +143,13 @@ class _Installed:
             _lock.release()
 
 
+def _hand_over(chain: list, m, d) -> None:
+    """Serve an ``MjData`` that is not the simulator's with the callback it displaced."""
+    prev = chain[0]
+    if prev is not None:
+        prev(m, d)
+
+
 def _make_hydro_handler(
     qpos: np.ndarray,
     qvel: np.ndarray,
@@ -198,10 +205,7 @@ def _make_hydro_handler(
 
     def handler(m, d) -> None:
         if d._address != address:
-            prev = chain[0]
-            if prev is not None:
-                prev(m, d)
-            return
+            return _hand_over(chain, m, d)
         psi = qpos[ipsi]
         c = cos(psi)
         s = sin(psi)
@@ -290,10 +294,7 @@ def _make_tau_handler(qpos, qfrc_passive, dofs, tau_user: list, address: int, ch
 
     def handler(m, d) -> None:
         if d._address != address:
-            prev = chain[0]
-            if prev is not None:
-                prev(m, d)
-            return
+            return _hand_over(chain, m, d)
         psi = qpos[ipsi]
         c, s = cos(psi), sin(psi)
         X, Y, N = tau_user
