@@ -1,0 +1,182 @@
+"""A simple surge-speed and heading autopilot, and waypoint following on the MuJoCo physics.
+
+This is the "simple heading/speed autopilot" the early lessons need to drive CSEI along a
+planned path before the thesis' backstepping controller (5.3) and thrust allocation (App. C)
+are built: a PID on heading and a PI on surge speed, whose outputs (a yaw moment N and a surge
+force X) are turned into thruster commands by a fixed split (both VSPs push forward with X/2;
+the bow thruster and the VSPs' lateral components make N as a couple with no net side force,
+see :func:`cse1.manoeuvres.thruster_command`). Commands beyond the thrust limits are scaled
+back, yaw first.
+
+The hull is directionally unstable on a straight course (docs/parameters.md): the heading loop
+must be stiff enough to hold it, which the default gains are (tested).
+
+Waypoint following (:func:`follow_waypoints`) steers towards the next waypoint, with the
+circle of acceptance of (5.4.3) (r = 0.5 m, Table 6.4.1) to switch to the one after. The full
+line-of-sight law (5.4.1)–(5.4.2) comes with the encounters issue.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ParameterError, ShapeError
+from .overlays import as_points
+from .sim import SimResult, Simulator
+
+__all__ = ["AutopilotGains", "HeadingSpeedAutopilot", "follow_waypoints", "WaypointRun", "wrap_angle"]
+
+
+def wrap_angle(a):
+    """Angle(s) wrapped to [-pi, pi) [rad]."""
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+@dataclass(frozen=True)
+class AutopilotGains:
+    """Gains of the heading PID and the surge-speed PI.
+
+    Parameters
+    ----------
+    kp_psi : float  [N m / rad]
+    ki_psi : float  [N m / (rad s)]
+    kd_psi : float  [N m s / rad] (acts on the measured yaw rate r)
+    kp_u : float    [N s / m]
+    ki_u : float    [N / m]
+    """
+
+    kp_psi: float = 1.5
+    ki_psi: float = 0.05
+    kd_psi: float = 2.5
+    kp_u: float = 6.0
+    ki_u: float = 1.5
+
+    def __post_init__(self) -> None:
+        for name in ("kp_psi", "ki_psi", "kd_psi", "kp_u", "ki_u"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+                raise ParameterError(f"AutopilotGains.{name} must be a non-negative number, got {v!r}")
+
+
+@dataclass
+class HeadingSpeedAutopilot:
+    """Heading PID + surge-speed PI for CSEI, returning thruster commands u_e.
+
+    Parameters
+    ----------
+    sim : Simulator
+        Gives the thrust matrix (moment arms) and the thrust limits.
+    gains : AutopilotGains
+    """
+
+    sim: Simulator
+    gains: AutopilotGains = field(default_factory=AutopilotGains)
+
+    def __post_init__(self) -> None:
+        B = self.sim.thrust_matrix
+        self._arm = float(B[2, 4] - 0.5 * (B[2, 1] + B[2, 3]))  # N per unit couple force
+        self._i_psi = 0.0
+        self._i_u = 0.0
+
+    def reset(self) -> None:
+        self._i_psi = self._i_u = 0.0
+
+    def __call__(self, eta, nu, psi_d: float, u_d: float, dt: float) -> np.ndarray:
+        """Thruster commands u_e [N] for a heading ``psi_d`` [rad] and surge speed ``u_d`` [m/s]."""
+        g, lim = self.gains, self.sim.limits
+        e_psi = float(wrap_angle(eta[2] - psi_d))
+        e_u = float(nu[0] - u_d)
+        N = -g.kp_psi * e_psi - g.ki_psi * self._i_psi - g.kd_psi * float(nu[2])
+        X = -g.kp_u * e_u - g.ki_u * self._i_u
+        # split into the couple F (BT +F, each VSP -F/2 sideways) and VSP forward thrust X/2 each
+        F = N / self._arm
+        F = max(-lim.bt_max, min(lim.bt_max, F))
+        half_side = 0.5 * F
+        x_room = math.sqrt(max(lim.vsp_max**2 - half_side**2, 0.0))
+        x_half = max(-x_room, min(x_room, 0.5 * X))
+        saturated_yaw = abs(F * self._arm - N) > 1e-12
+        saturated_u = abs(2 * x_half - X) > 1e-12
+        # integrate only while not saturated (anti wind-up)
+        if not saturated_yaw:
+            self._i_psi += e_psi * dt
+        if not saturated_u:
+            self._i_u += e_u * dt
+        return np.array([x_half, -half_side, x_half, -half_side, F])
+
+
+@dataclass
+class WaypointRun:
+    """Result of :func:`follow_waypoints`: the run, which waypoints were reached and when."""
+
+    result: SimResult
+    waypoints: np.ndarray
+    reached: list[float]  # times at which each waypoint was reached [s]
+    finished: bool
+
+
+def follow_waypoints(
+    sim: Simulator,
+    waypoints,
+    speed: float = 0.2,
+    acceptance: float = 0.5,
+    T_max: float = 600.0,
+    gains: AutopilotGains | None = None,
+    progress: bool = False,
+) -> WaypointRun:
+    """Drive the simulator from its current state through ``waypoints`` (N, 2) [m] in {n}.
+
+    Steers the course (heading plus sideslip) straight at the next waypoint, bearing
+    atan2(dy_East, dx_North); a waypoint counts as reached inside the circle of acceptance
+    (5.4.3) of radius ``acceptance`` [m]; stops at the last waypoint or after ``T_max`` seconds.
+    """
+    wps = as_points(waypoints, "waypoints")
+    for name, v in (("speed", speed), ("acceptance", acceptance), ("T_max", T_max)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ParameterError(f"{name} must be positive, got {v!r}")
+    if not isinstance(sim, Simulator):
+        raise ParameterError(f"sim must be a cse1.Simulator, got {type(sim).__name__}")
+    ap = HeadingSpeedAutopilot(sim, gains or AutopilotGains())
+    k = 0
+    # skip waypoints the boat is already at (e.g. the start position)
+    while k < len(wps) and np.hypot(*(wps[k] - sim.eta[:2])) < acceptance:
+        k += 1
+    reached: list[float] = [sim.time] * k
+    state = {"k": k}
+
+    def u_fn(t, eta, nu):
+        kk = state["k"]
+        while kk < len(wps) and math.hypot(wps[kk, 0] - eta[0], wps[kk, 1] - eta[1]) < acceptance:
+            reached.append(t)
+            kk += 1
+        state["k"] = kk
+        if kk >= len(wps):
+            return ap(eta, nu, eta[2], 0.0, sim.dt)
+        bearing = math.atan2(wps[kk, 1] - eta[1], wps[kk, 0] - eta[0])
+        # steer the course, not the heading: course = heading + sideslip beta (Fossen's chi =
+        # psi + beta); without this the drifting hull orbits the waypoint
+        beta = math.atan2(nu[1], nu[0]) if nu[0] > 0.05 else 0.0
+        beta = max(-0.5, min(0.5, beta))
+        return ap(eta, nu, bearing - beta, speed, sim.dt)
+
+    # run in chunks so that the run stops soon after the last waypoint
+    parts = []
+    t_end = sim.time + T_max
+    while sim.time < t_end - 1e-9 and state["k"] < len(wps):
+        parts.append(sim.run(u_fn=u_fn, T=min(5.0, t_end - sim.time), progress=False))
+        if progress:
+            print(f"\r  following waypoints: {state['k']}/{len(wps)} reached, t = {sim.time:6.1f} s", end="")
+    if progress:
+        print()
+    if not parts:
+        parts.append(sim.run(T=0.0))
+    res = SimResult(
+        t=np.concatenate([p.t[:-1] for p in parts[:-1]] + [parts[-1].t]),
+        eta=np.concatenate([p.eta[:-1] for p in parts[:-1]] + [parts[-1].eta]),
+        nu=np.concatenate([p.nu[:-1] for p in parts[:-1]] + [parts[-1].nu]),
+        tau=np.concatenate([p.tau[:-1] for p in parts[:-1]] + [parts[-1].tau]),
+        u=np.concatenate([p.u[:-1] for p in parts[:-1]] + [parts[-1].u]),
+    )
+    return WaypointRun(result=res, waypoints=wps, reached=reached, finished=state["k"] >= len(wps))
