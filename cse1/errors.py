@@ -17,6 +17,7 @@ __all__ = [
     "ModelError",
     "ModelNotFoundError",
     "SimulationDivergedError",
+    "ConvergenceError",
     "SystemDependencyError",
 ]
 
@@ -51,6 +52,10 @@ class ModelNotFoundError(ModelError, FileNotFoundError):
 
 class SimulationDivergedError(Cse1Error, FloatingPointError):
     """The simulated state became non-finite or left the physically plausible range."""
+
+
+class ConvergenceError(Cse1Error, RuntimeError):
+    """An iteration (a steady state, a search) did not converge within its limits."""
 
 
 class SystemDependencyError(Cse1Error, RuntimeError):
