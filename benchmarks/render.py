@@ -22,7 +22,6 @@ import time
 
 import numpy as np
 
-import cse1
 from cse1 import _gl
 from cse1.overlays import Overlays, TargetShip
 from cse1.render import Renderer

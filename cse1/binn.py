@@ -65,7 +65,7 @@ from typing import Any
 import numpy as np
 from scipy import ndimage
 
-from .errors import ConvergenceError, Cse1Error, InputError, NonFiniteError, ParameterError, ShapeError
+from .errors import ConvergenceError, InputError, NonFiniteError, ParameterError, ShapeError
 
 __all__ = [
     "BINN",

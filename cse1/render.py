@@ -869,7 +869,7 @@ def video_frame_count(path: "str | os.PathLike") -> int:
 
 def show_video(path: "str | os.PathLike", width: int = 640):
     """Display a video inline in a Jupyter notebook (MP4 embedded, GIF as an image)."""
-    from IPython.display import HTML, Image, Video
+    from IPython.display import Image, Video
 
     path = Path(path)
     if not path.is_file():

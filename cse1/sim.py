@@ -58,7 +58,6 @@ from .errors import (
     ModelError,
     ModelNotFoundError,
     ParameterError,
-    ShapeError,
     SimulationDivergedError,
 )
 from .thrusters import ACTUATOR_NAMES, ThrusterLimits, saturate

@@ -12,7 +12,7 @@ import pytest
 
 import cse1
 from cse1 import _gl, style
-from cse1.errors import ParameterError, ShapeError, SystemDependencyError
+from cse1.errors import ParameterError, ShapeError
 from cse1.overlays import Overlays, TargetShip
 
 render = pytest.importorskip("cse1.render")
