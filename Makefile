@@ -45,6 +45,7 @@ student: setup
 bench: setup
 	$(PY) benchmarks/physics.py
 	$(PY) benchmarks/render.py
+	$(PY) benchmarks/planning.py
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache build *.egg-info

@@ -16,7 +16,8 @@ from .vessel import VesselParams
 __version__ = "0.1.0"
 
 #: Submodules imported on first use (they load matplotlib, Pillow, OpenGL or Jupyter pieces).
-_LAZY = ("render", "plots", "overlays", "style", "course", "grading", "cli")
+_LAZY = ("render", "plots", "overlays", "style", "course", "grading", "cli", "binn", "hybrid_astar",
+         "grid_astar", "scenarios", "autopilot")
 
 
 def __getattr__(name: str):
