@@ -11,9 +11,10 @@ back, yaw first.
 The hull is directionally unstable on a straight course (docs/parameters.md): the heading loop
 must be stiff enough to hold it, which the default gains are (tested).
 
-Waypoint following (:func:`follow_waypoints`) steers towards the next waypoint, with the
-circle of acceptance of (5.4.3) (r = 0.5 m, Table 6.4.1) to switch to the one after. The full
-line-of-sight law (5.4.1)–(5.4.2) comes with the encounters issue.
+Waypoint following (:func:`follow_waypoints`) steers along the segments between waypoints
+with a lookahead law in the spirit of LOS (5.4.1)–(5.4.2), switching at the circle of
+acceptance (5.4.3) (r = 0.5 m, Table 6.4.1) or when the waypoint is passed. The thesis' LOS
+guidance with its own parameters comes with the encounters issue.
 """
 
 from __future__ import annotations
@@ -48,9 +49,9 @@ class AutopilotGains:
     ki_u : float    [N / m]
     """
 
-    kp_psi: float = 1.5
+    kp_psi: float = 3.0
     ki_psi: float = 0.05
-    kd_psi: float = 2.5
+    kd_psi: float = 6.0
     kp_u: float = 6.0
     ki_u: float = 1.5
 
@@ -125,15 +126,19 @@ def follow_waypoints(
     T_max: float = 600.0,
     gains: AutopilotGains | None = None,
     progress: bool = False,
+    lookahead: float = 3.0,
 ) -> WaypointRun:
     """Drive the simulator from its current state through ``waypoints`` (N, 2) [m] in {n}.
 
-    Steers the course (heading plus sideslip) straight at the next waypoint, bearing
-    atan2(dy_East, dx_North); a waypoint counts as reached inside the circle of acceptance
-    (5.4.3) of radius ``acceptance`` [m]; stops at the last waypoint or after ``T_max`` seconds.
+    Steers along the straight segments between waypoints with lookahead steering (the heading
+    points at a spot ``lookahead`` [m] ahead on the segment, cf. (5.4.1)–(5.4.2); the first
+    segment starts at the boat's position). A waypoint counts as reached inside the circle of
+    acceptance (5.4.3) of radius ``acceptance`` [m], or once the boat is past it along its
+    segment (so a boat that misses the circle does not orbit it). The speed is reduced while
+    the heading is far from the desired one. Stops at the last waypoint or after ``T_max`` s.
     """
     wps = as_points(waypoints, "waypoints")
-    for name, v in (("speed", speed), ("acceptance", acceptance), ("T_max", T_max)):
+    for name, v in (("speed", speed), ("acceptance", acceptance), ("T_max", T_max), ("lookahead", lookahead)):
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
             raise ParameterError(f"{name} must be positive, got {v!r}")
     if not isinstance(sim, Simulator):
@@ -144,22 +149,35 @@ def follow_waypoints(
     while k < len(wps) and np.hypot(*(wps[k] - sim.eta[:2])) < acceptance:
         k += 1
     reached: list[float] = [sim.time] * k
-    state = {"k": k}
+    origin = sim.eta[:2].copy()
+    state = {"k": k, "from": origin}
 
     def u_fn(t, eta, nu):
         kk = state["k"]
-        while kk < len(wps) and math.hypot(wps[kk, 0] - eta[0], wps[kk, 1] - eta[1]) < acceptance:
-            reached.append(t)
-            kk += 1
+        while kk < len(wps):
+            p0 = state["from"]
+            p1 = wps[kk]
+            dx, dy = p1[0] - p0[0], p1[1] - p0[1]
+            seg = math.hypot(dx, dy)
+            along = ((eta[0] - p0[0]) * dx + (eta[1] - p0[1]) * dy) / seg if seg > 1e-9 else 0.0
+            # reached: inside the circle of acceptance (5.4.3), or past the waypoint along the
+            # segment (so a boat that misses the circle does not orbit it)
+            if math.hypot(p1[0] - eta[0], p1[1] - eta[1]) < acceptance or along >= seg:
+                reached.append(t)
+                state["from"] = p1
+                kk += 1
+            else:
+                break
         state["k"] = kk
         if kk >= len(wps):
             return ap(eta, nu, eta[2], 0.0, sim.dt)
-        bearing = math.atan2(wps[kk, 1] - eta[1], wps[kk, 0] - eta[0])
-        # steer the course, not the heading: course = heading + sideslip beta (Fossen's chi =
-        # psi + beta); without this the drifting hull orbits the waypoint
-        beta = math.atan2(nu[1], nu[0]) if nu[0] > 0.05 else 0.0
-        beta = max(-0.5, min(0.5, beta))
-        return ap(eta, nu, bearing - beta, speed, sim.dt)
+        p0, p1 = state["from"], wps[kk]
+        alpha = math.atan2(p1[1] - p0[1], p1[0] - p0[0])  # path-tangential angle (NE: atan2(dy_E, dx_N))
+        e = -(eta[0] - p0[0]) * math.sin(alpha) + (eta[1] - p0[1]) * math.cos(alpha)  # cross-track
+        psi_d = alpha + math.atan(-e / lookahead)  # lookahead steering, cf. (5.4.1)-(5.4.2)
+        err = float(wrap_angle(psi_d - eta[2]))
+        u_d = speed * max(0.25, math.cos(err))  # slow down while turning onto the segment
+        return ap(eta, nu, psi_d, u_d, sim.dt)
 
     # run in chunks so that the run stops soon after the last waypoint
     parts = []

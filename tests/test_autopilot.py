@@ -38,16 +38,32 @@ def test_heading_steps_settle(step):
 
 
 @pytest.mark.parametrize("psi0", [0.0, 2.5])
-def test_follows_waypoints_through_every_circle_of_acceptance(psi0):
+def test_follows_waypoints_closely_and_without_orbits(psi0):
     sim = cse1.Simulator()
     sim.reset(eta=(1.5, 40.5, psi0), nu=(0.1, 0, 0))
     wps = np.array([[1.5, 40.5], [10.0, 35.0], [16.0, 24.0], [24.0, 26.0]])
     run = follow_waypoints(sim, wps, speed=0.2, acceptance=0.5, T_max=400.0)
     assert run.finished and len(run.reached) == len(wps)
-    for wp, t in zip(wps[1:], run.reached[1:]):
-        k = int(np.searchsorted(run.result.t, t))
-        assert np.hypot(*(run.result.eta[k, :2] - wp)) < 0.5 + 0.01
     assert np.all(np.diff(run.reached) >= 0)
+    track = run.result.eta[:, :2]
+    for wp in wps[1:]:  # the track passes close to every waypoint
+        assert np.hypot(*(track - wp).T).min() < 1.5  # lookahead steering cuts corners a little
+    # no orbiting: the heading turns about as much as the path does (plus the initial turn)
+    legs = np.diff(wps[1:], axis=0)
+    path_turn = np.abs(wrap_angle(np.diff(np.arctan2(legs[:, 1], legs[:, 0])))).sum()
+    first = np.arctan2(*(wps[1] - wps[0])[::-1])
+    needed = path_turn + abs(wrap_angle(first - psi0))
+    turned = np.abs(np.diff(run.result.eta[:, 2])).sum()
+    assert turned < 3.0 * needed + 2.0  # the orbiting follower of before turned 29 rad here
+
+
+def test_a_missed_circle_does_not_make_the_boat_orbit():
+    """Sharp zig-zag waypoints: passing a waypoint counts as reaching it."""
+    sim = cse1.Simulator()
+    sim.reset(eta=(0, 0, 0), nu=(0.1, 0, 0))
+    run = follow_waypoints(sim, [[10, 0], [15, 3], [20, 3]], speed=0.2, acceptance=0.5, T_max=300.0)
+    assert run.finished and run.result.t[-1] < 150.0
+    assert np.abs(np.diff(run.result.eta[:, 2])).sum() < 6.0  # the thesis-size loops took > 30 rad
 
 
 def test_bad_autopilot_input():
