@@ -25,15 +25,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ParameterError
+from .frames import wrap_angle
 from .overlays import as_points
 from .sim import SimResult, Simulator
 
 __all__ = ["AutopilotGains", "HeadingSpeedAutopilot", "follow_waypoints", "WaypointRun", "wrap_angle"]
-
-
-def wrap_angle(a):
-    """Angle(s) wrapped to [-pi, pi) [rad]."""
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,7 @@ __all__ = [
     "body_to_mujoco",
     "mujoco_to_body",
     "heading_to_mujoco_quat",
+    "wrap_angle",
     "BODY_TO_MUJOCO",
 ]
 
@@ -70,3 +71,8 @@ def heading_to_mujoco_quat(psi: float) -> np.ndarray:
     """
     half = -0.5 * float(psi)
     return np.array([np.cos(half), 0.0, 0.0, np.sin(half)])
+
+
+def wrap_angle(a):
+    """Angle(s) [rad] wrapped to [-pi, pi) (headings, bearings, heading errors)."""
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
