@@ -17,7 +17,7 @@ __version__ = "0.1.0"
 
 #: Submodules imported on first use (they load matplotlib, Pillow, OpenGL or Jupyter pieces).
 _LAZY = ("render", "plots", "overlays", "style", "course", "grading", "cli", "binn", "hybrid_astar",
-         "grid_astar", "scenarios", "autopilot", "colregs")
+         "grid_astar", "scenarios", "autopilot", "colregs", "world")
 
 
 def __getattr__(name: str):

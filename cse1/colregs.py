@@ -48,6 +48,7 @@ import numpy as np
 
 from .errors import NonFiniteError, ParameterError, ShapeError
 from .frames import wrap_angle
+from .vessel import LENGTH
 
 __all__ = [
     "ColregsParams",
@@ -58,7 +59,7 @@ __all__ = [
     "geometry",
 ]
 
-HULL_LENGTH = 1.105
+HULL_LENGTH = LENGTH  # Table 6.2.1a (cse1.vessel)
 """Length over all of CSEI [m] (the value used in cse1.hybrid_astar and cse1.plots)."""
 
 

@@ -81,6 +81,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .errors import InputError, NonFiniteError, ParameterError, ShapeError
+from .vessel import LENGTH
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -113,7 +114,7 @@ __all__ = [
 ]
 
 #: Length over all of CSEI [m] (Table 6.2.1a).
-HULL_LENGTH = 1.105
+HULL_LENGTH = LENGTH  # Table 6.2.1a (cse1.vessel)
 #: Minimum turning radius of CSEI assumed by the thesis, R_min = 3/2 L [m] (6.5, Table 6.5.2 text).
 R_MIN = 1.5 * HULL_LENGTH
 _TWO_PI = 2.0 * math.pi

@@ -28,6 +28,7 @@ import numpy as np
 from . import style
 from .errors import NonFiniteError, ParameterError, ShapeError
 from .overlays import Overlays, TargetShip
+from .vessel import BEAM, LENGTH
 
 
 def _headless() -> bool:
@@ -77,9 +78,9 @@ __all__ = [
 ]
 
 #: Length over all of CSEI [m] (Table 6.2.1a).
-HULL_LENGTH = 1.105
+HULL_LENGTH = LENGTH  # Table 6.2.1a (cse1.vessel)
 #: Beam of CSEI [m] (Table 6.2.1a).
-HULL_BEAM = 0.248
+HULL_BEAM = BEAM  # Table 6.2.1a (cse1.vessel)
 
 
 def hull_polygon(pose, length: float = HULL_LENGTH, beam: float = HULL_BEAM) -> np.ndarray:

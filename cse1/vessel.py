@@ -50,6 +50,8 @@ import numpy as np
 from .errors import NonFiniteError, ParameterError, ShapeError
 
 __all__ = [
+    "LENGTH",
+    "BEAM",
     "VesselParams",
     "rotation",
     "skew",
@@ -67,6 +69,12 @@ __all__ = [
     "as_vector3",
     "as_floats",
 ]
+
+
+#: Length over all [m] (Table 6.2.1a).
+LENGTH = 1.105
+#: Breadth [m] (Table 6.2.1a).
+BEAM = 0.248
 
 
 @dataclass(frozen=True)
