@@ -65,6 +65,7 @@ from typing import Any
 import numpy as np
 from scipy import ndimage
 
+from . import checks
 from .errors import ConvergenceError, InputError, NonFiniteError, ParameterError, ShapeError
 
 __all__ = [
@@ -95,11 +96,7 @@ class BINNConvergenceError(ConvergenceError):
 
 
 def _real(value: Any, name: str, unit: str = "-", *, positive: bool = True, zero_ok: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ParameterError(f"{name} must be a number [{unit}], got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ParameterError(f"{name} must be finite, got {value!r}")
+    v = checks.real(value, name, unit)
     if positive and (v < 0 or (v == 0 and not zero_ok)):
         raise ParameterError(f"{name} must be {'>= 0' if zero_ok else 'positive'}, got {value!r} {unit}")
     return v

@@ -14,6 +14,7 @@ __all__ = [
     "ShapeError",
     "NonFiniteError",
     "ParameterError",
+    "NonFiniteParameterError",
     "ModelError",
     "ModelNotFoundError",
     "SimulationDivergedError",
@@ -40,6 +41,10 @@ class NonFiniteError(InputError):
 
 class ParameterError(InputError):
     """A parameter (time step, mass, gain, limit, ...) is out of its valid range."""
+
+
+class NonFiniteParameterError(NonFiniteError, ParameterError):
+    """A scalar parameter is NaN or infinite (both a NonFiniteError and a ParameterError)."""
 
 
 class ModelError(Cse1Error):

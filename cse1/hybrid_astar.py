@@ -80,6 +80,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from . import checks
 from .errors import InputError, NonFiniteError, ParameterError, ShapeError
 from .vessel import LENGTH
 
@@ -133,20 +134,8 @@ THESIS_TABLE_6_4_2: dict[tuple[str, str], tuple[float, float, float]] = {
 # --------------------------------------------------------------------------------------------
 
 
-def _number(value: Any, name: str, unit: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ParameterError(f"{name} must be a number [{unit}], got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ParameterError(f"{name} must be finite, got {value!r} {unit}")
-    return v
-
-
-def _positive(value: Any, name: str, unit: str) -> float:
-    v = _number(value, name, unit)
-    if v <= 0.0:
-        raise ParameterError(f"{name} must be positive, got {value!r} {unit}")
-    return v
+_number = checks.real
+_positive = checks.positive
 
 
 def _integer(value: Any, name: str, minimum: int) -> int:

@@ -37,6 +37,7 @@ from typing import Callable
 import numpy as np
 from scipy.optimize import brentq
 
+from . import checks
 from .errors import ParameterError, ShapeError
 from .sim import SimResult, Simulator
 from .thrusters import ThrusterLimits, saturate
@@ -66,26 +67,15 @@ _CHUNK = 5.0
 
 
 def _real(name: str, value, unit: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ParameterError(f"{name} must be a real number [{unit}], got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ParameterError(f"{name} must be finite [{unit}], got {value!r}")
-    return value
+    return checks.real(value, name, unit)
 
 
 def _positive(name: str, value, unit: str) -> float:
-    v = _real(name, value, unit)
-    if v <= 0:
-        raise ParameterError(f"{name} must be positive, got {value!r} {unit}")
-    return v
+    return checks.positive(value, name, unit)
 
 
 def _non_negative(name: str, value, unit: str) -> float:
-    v = _real(name, value, unit)
-    if v < 0:
-        raise ParameterError(f"{name} must be non-negative, got {value!r} {unit}")
-    return v
+    return checks.non_negative(value, name, unit)
 
 
 def _nonzero(name: str, value, unit: str) -> float:

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from . import checks
 from .errors import NonFiniteError, ParameterError, ShapeError
 
 __all__ = ["TargetShip", "Overlays", "cell_centres", "as_points"]
@@ -54,12 +55,7 @@ def _point(value, name: str) -> tuple[float, float]:
 
 
 def _positive(value, name: str, unit: str = "m") -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ParameterError(f"{name} must be a number [{unit}], got {value!r}")
-    v = float(value)
-    if not math.isfinite(v) or v <= 0:
-        raise ParameterError(f"{name} must be positive and finite, got {value!r} {unit}")
-    return v
+    return checks.positive(value, name, unit)
 
 
 @dataclass(frozen=True)

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import checks
 from .errors import NonFiniteError, ParameterError, ShapeError
 from .frames import wrap_angle
 from .overlays import Overlays, TargetShip
@@ -74,20 +75,8 @@ MOTIONS = ("straight", "random_walk")
 _MAX_BLOCK = 100_000  # elementary steps vectorised at once (memory bound)
 
 
-def _number(value, name: str, unit: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ParameterError(f"{name} must be a number [{unit}], got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise NonFiniteError(f"{name} must be finite, got {value!r} {unit}")
-    return v
-
-
-def _positive(value, name: str, unit: str) -> float:
-    v = _number(value, name, unit)
-    if v <= 0:
-        raise ParameterError(f"{name} must be positive, got {value!r} {unit}")
-    return v
+_number = checks.real
+_positive = checks.positive
 
 
 def _point(value, name: str) -> tuple[float, float]:
