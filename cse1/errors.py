@@ -14,6 +14,7 @@ __all__ = [
     "ShapeError",
     "NonFiniteError",
     "ParameterError",
+    "ScenarioError",
     "NonFiniteParameterError",
     "ModelError",
     "ModelNotFoundError",
@@ -41,6 +42,14 @@ class NonFiniteError(InputError):
 
 class ParameterError(InputError):
     """A parameter (time step, mass, gain, limit, ...) is out of its valid range."""
+
+
+class ScenarioError(InputError):
+    """A scenario (a :class:`cse1.scenarios.Scenario` or a scenario file) is not acceptable.
+
+    Raised for files: the message names the file, the key path (e.g. ``ship[2].speed``) and
+    the bad value.
+    """
 
 
 class NonFiniteParameterError(NonFiniteError, ParameterError):
