@@ -22,6 +22,14 @@ the model): obstructed cells, target, waypoints and WP path, planned path, track
 the detection region R_d and avoidance regions, in the colours of :mod:`cse1.style`. On top of
 the image (2D), frames get a North arrow, a legend of what is shown, and the time.
 
+Target ships
+------------
+A model with target-ship mocap bodies (``cse1.sim.load_model(target_ships=k)``) shows each
+:class:`~cse1.overlays.TargetShip` of the overlays as a 3D hull: snapshot k goes to body ``ts{k}``,
+unused bodies are hidden. The overlay disk, ring and heading arrow are drawn as before; only
+target ships without a body get the overlay's ellipsoid hull. :func:`render_frames` without a
+``model`` builds one with enough target-ship bodies itself.
+
 Videos
 ------
 :func:`render_video` renders a logged run (:class:`cse1.sim.SimResult`) at a chosen frame rate
@@ -37,6 +45,7 @@ from __future__ import annotations
 
 import atexit
 import copy
+import functools
 import math
 import os
 import sys
@@ -68,6 +77,9 @@ __all__ = [
 ]
 
 VIEWS = ("chart", "chase", "top")
+
+#: Geom group of hidden target-ship bodies (MjvOption draws groups 0-2 only, by default).
+_HIDDEN_GROUP = 5
 
 #: Height of overlays above the water [m] (flat things float just above the surface).
 _Z = {"obstacle": 0.06, "region": 0.012, "detection": 0.008, "path": 0.05, "track": 0.045, "wp": 0.06}
@@ -180,6 +192,13 @@ class Renderer:
     max_geom : int
         Room for overlay geoms in the scene.
 
+    Notes
+    -----
+    If the model has target-ship bodies (``ts0``, ``ts1``, ...; ``cse1.sim.load_model(
+    target_ships=k)``), :meth:`render` places them at the target ships of the overlays (in order),
+    or at a simulator's (:meth:`cse1.Simulator.set_target_ships`) when no overlays are given, and
+    hides the bodies not used; :meth:`set_target_ships` sets them by hand.
+
     Examples
     --------
     >>> with Renderer() as r:                     # doctest: +SKIP
@@ -203,6 +222,17 @@ class Renderer:
         self.width, self.height = int(width), int(height)
         self._data = mujoco.MjData(self._model)
         self._renderer = None
+        # target-ship mocap bodies: their geoms, and the groups they are shown in (checked before an
+        # OpenGL context exists: a bad model raises without leaking one)
+        from .sim import target_ship_bodies
+
+        m = self._model
+        self._ts_bodies = target_ship_bodies(m)
+        self._ts_mocap = tuple(int(m.body_mocapid[b]) for b in self._ts_bodies)
+        self._ts_geoms = tuple(np.arange(m.body_geomadr[b], m.body_geomadr[b] + m.body_geomnum[b]) for b in self._ts_bodies)
+        self._ts_group = tuple(m.geom_group[g].copy() for g in self._ts_geoms)
+        self._ts_shown = 0
+        self._place_ts(np.zeros((0, 3)))
         if _gl.headless() and _gl.backend() not in ("osmesa", "egl"):
             _gl.late_osmesa()
         if _gl.headless() and _gl.backend() not in ("osmesa", "egl"):
@@ -240,6 +270,51 @@ class Renderer:
     @property
     def model(self) -> "mujoco.MjModel":
         return self._model
+
+    @property
+    def target_ship_count(self) -> int:
+        """Number of target-ship bodies (``ts0`` ..) of the model."""
+        return len(self._ts_bodies)
+
+    def set_target_ships(self, ships) -> None:
+        """Place the target-ship bodies for the next render (no physics).
+
+        ``ships``: (n, 3) NE poses (x North, y East, psi) [m, m, rad], or a sequence of
+        :class:`~cse1.overlays.TargetShip`; n <= :attr:`target_ship_count`, the other bodies are
+        hidden. A later :meth:`render` with overlays places them from the overlays instead.
+        """
+        from .sim import _as_ts_poses
+
+        ships = list(ships) if not isinstance(ships, np.ndarray) else ships
+        if len(ships) and all(isinstance(ts, TargetShip) for ts in ships):
+            ships = [(ts.x, ts.y, ts.psi) for ts in ships]
+        self._place_ts(_as_ts_poses(ships, len(self._ts_bodies)))
+        mujoco.mj_kinematics(self._model, self._data)
+        mujoco.mj_camlight(self._model, self._data)
+
+    def _place_ts(self, poses: np.ndarray) -> None:
+        """Target-ship bodies at ``poses`` (n, 3), n <= count (not validated); hide the rest."""
+        from .sim import _place_target_ships
+
+        n = len(poses)
+        _place_target_ships(self._data, self._ts_mocap, poses)
+        m = self._model
+        for k, geoms in enumerate(self._ts_geoms):
+            # hidden: in a geom group the renderer's MjvOption does not draw (never in the scene)
+            m.geom_group[geoms] = self._ts_group[k] if k < n else _HIDDEN_GROUP
+        self._ts_shown = n
+
+    def _ts_from(self, source, overlays: "Overlays | None") -> "np.ndarray | None":
+        """Target-ship poses for a frame: the overlays', a simulator's, or None (unchanged)."""
+        if not self._ts_bodies:
+            return None
+        if overlays is not None:
+            ships = overlays.target_ships[: len(self._ts_bodies)]
+            return np.array([(ts.x, ts.y, ts.psi) for ts in ships], dtype=float).reshape(-1, 3)
+        poses = getattr(source, "target_ship_poses", None) if hasattr(source, "step") else None
+        if poses is None:
+            return None
+        return np.asarray(poses, dtype=float).reshape(-1, 3)[: len(self._ts_bodies)]
 
     # ---------------------------------------------------------------- state
     def set_pose(self, eta) -> None:
@@ -287,7 +362,13 @@ class Renderer:
         """
         if self._renderer is None:
             raise ParameterError("this Renderer is closed")
+        ts_poses = self._ts_from(source, overlays)
+        if ts_poses is not None:
+            self._place_ts(ts_poses)
         eta = self._pose_from(source)
+        if ts_poses is not None and source is None:  # _pose_from ran no kinematics
+            mujoco.mj_kinematics(self._model, self._data)
+            mujoco.mj_camlight(self._model, self._data)
         if time is None and hasattr(source, "time"):
             time = float(source.time)
         chart = None
@@ -317,7 +398,7 @@ class Renderer:
             r.update_scene(self._data, view, self._opt)
             width_m = line_width if line_width is not None else 0.05
         if overlays is not None:
-            _add_overlays(r.scene, overlays, eta, width_m)
+            _add_overlays(r.scene, overlays, eta, width_m, ts_bodies=self._ts_shown)
         if chart is not None:
             # the 1.1 m boat is a few pixels on a chart: mark it, at least 28 px long
             length = 28 * chart.metres_per_pixel(self.height)
@@ -370,6 +451,7 @@ def _overlay_points(ov: Overlays | None) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 
 _IDENT = np.eye(3).flatten()
+_OBJ_UNKNOWN = int(mujoco.mjtObj.mjOBJ_UNKNOWN)
 
 
 def _room(scene, n: int = 1) -> bool:
@@ -383,6 +465,8 @@ def _geom(scene, gtype, size, pos, mat=_IDENT, rgba=(1, 1, 1, 1)) -> None:
     mujoco.mjv_initGeom(g, gtype, np.asarray(size, dtype=float), np.asarray(pos, dtype=float),
                         np.asarray(mat, dtype=float).flatten(), np.asarray(rgba, dtype=np.float32))
     g.category = mujoco.mjtCatBit.mjCAT_DECOR
+    g.objtype = _OBJ_UNKNOWN  # mjv_initGeom keeps what the slot held last frame (a model geom's id)
+    g.objid = -1
     scene.ngeom += 1
 
 
@@ -494,8 +578,12 @@ def _obstacle_boxes(obstacles: np.ndarray) -> list[tuple[int, int, int]]:
     return runs
 
 
-def _add_overlays(scene, ov: Overlays, eta, width: float) -> None:
-    """Append the overlay geoms of ``ov`` to a MuJoCo scene (drawn in {n} via cse1.frames)."""
+def _add_overlays(scene, ov: Overlays, eta, width: float, ts_bodies: int = 0) -> None:
+    """Append the overlay geoms of ``ov`` to a MuJoCo scene (drawn in {n} via cse1.frames).
+
+    The first ``ts_bodies`` target ships are shown by mocap bodies of the model: they get no
+    overlay hull (disk, ring and heading arrow only).
+    """
     dX, dY = ov.cell
     if ov.detection_radius is not None:
         _disk(scene, eta[:2], ov.detection_radius, _Z["detection"], style.rgba("detection_region"))
@@ -533,8 +621,8 @@ def _add_overlays(scene, ov: Overlays, eta, width: float) -> None:
         _disk(scene, ov.target, max(0.5, 4 * width), _Z["wp"], c, thickness=0.01)
         pos[2] = 0.5
         _geom(scene, mujoco.mjtGeom.mjGEOM_CYLINDER, (0.05, 0.5, 0), pos, rgba=c)  # a pole, seen in 3D
-    for ts in ov.target_ships:
-        _target_ship(scene, ts, width)
+    for k, ts in enumerate(ov.target_ships):
+        _target_ship(scene, ts, width, hull=k >= ts_bodies)
 
 
 def _own_ship_marker(scene, eta, length: float, width: float) -> None:
@@ -551,20 +639,25 @@ def _own_ship_marker(scene, eta, length: float, width: float) -> None:
     _segment(scene, bow, bow + 0.5 * length * np.array([cp, sp]), 0.31, 1.2 * width, c)
 
 
-def _target_ship(scene, ts: TargetShip, width: float) -> None:
+def _target_ship(scene, ts: TargetShip, width: float, hull: bool = True) -> None:
+    """Disk and ring of a TS, an arrow along its heading and (``hull``) an ellipsoid hull.
+
+    ``hull=False``: a mocap body of the model is the hull (about CSEI's 1.105 m).
+    """
     c = style.rgba("target_ship")
     centre = np.array([ts.x, ts.y])
     _disk(scene, centre, ts.radius, _Z["region"] + 0.004, (c[0], c[1], c[2], 0.22))
     _ring(scene, centre, ts.radius, _Z["region"] + 0.006, 0.7 * width, c, n=48)
     # hull: an ellipsoid along the heading, and an arrow showing it
-    half_len = 0.5 * max(1.105, 1.2 * ts.radius)
+    half_len = 0.5 * max(1.105, 1.2 * ts.radius) if hull else 0.5 * 1.105
     cp, sp = math.cos(ts.psi), math.sin(ts.psi)
-    fwd = ned_to_mujoco((cp, sp))
-    stbd = ned_to_mujoco((-sp, cp))
-    mat = np.column_stack([fwd, stbd, np.cross(fwd, stbd)])
-    pos = ned_to_mujoco(centre)
-    pos[2] = 0.05
-    _geom(scene, mujoco.mjtGeom.mjGEOM_ELLIPSOID, (half_len, 0.23 * half_len, 0.08), pos, mat, c)
+    if hull:
+        fwd = ned_to_mujoco((cp, sp))
+        stbd = ned_to_mujoco((-sp, cp))
+        mat = np.column_stack([fwd, stbd, np.cross(fwd, stbd)])
+        pos = ned_to_mujoco(centre)
+        pos[2] = 0.05
+        _geom(scene, mujoco.mjtGeom.mjGEOM_ELLIPSOID, (half_len, 0.23 * half_len, 0.08), pos, mat, c)
     tip = centre + (half_len + max(ts.radius, 1.0)) * np.array([cp, sp])
     _segment(scene, centre + half_len * np.array([cp, sp]), tip, 0.09, width, c)
 
@@ -707,6 +800,11 @@ def render_frames(
         What to draw at each frame. The track so far is added unless the overlays have one.
     width, height : int
         Frame size [px].
+    model : mujoco.MjModel or None
+        The model to draw. With target-ship bodies (``cse1.sim.load_model(target_ships=k)``) it
+        shows the overlays' target ships as hulls (the first k of them). None: the bundled
+        CSEI, with target-ship bodies (in multiples of 4) whenever the overlays have target
+        ships, so every target ship gets a hull.
     inset : "chase", "top" or None
         A small picture-in-picture of another view in the lower right corner.
     progress : str or None
@@ -745,24 +843,49 @@ def render_frames(
         pts = np.vstack([eta[:, :2], _overlay_points(overlays_for(0)), _overlay_points(overlays_for(len(times) - 1))])
         chart = ChartView.fit(pts, aspect=width / height)
 
-    with Renderer(model, width=width, height=height) as r:
-        small = Renderer(model, width=2 * (width // 6), height=2 * (height // 6)) if inset else None
-        try:
-            for k in range(len(times)):
-                ov = overlays_for(k)
-                img = r.render(poses[k], view=chart, overlays=ov, time=float(times[k]))
-                if small is not None:
-                    pip = small.render(poses[k], view=inset, overlays=ov, annotate=False)
-                    ph, pw = pip.shape[:2]
-                    img = img.copy()
-                    img[-ph - 8 : -4, -pw - 8 : -4] = 255  # white frame
-                    img[-ph - 6 : -6, -pw - 6 : -6] = pip
-                if progress:
-                    _progress(k + 1, len(times), progress)
-                yield img
-        finally:
+    r = small = None
+    slots = -1  # target-ship bodies of the renderers' model (model None: grown on demand)
+    try:
+        for k in range(len(times)):
+            ov = overlays_for(k)
+            need = _ts_slots(len(ov.target_ships)) if model is None else 0
+            if r is None or need > slots:
+                for old in (r, small):
+                    if old is not None:
+                        old.close()
+                r = small = None
+                m = model if model is not None or need == 0 else _ts_model(need)
+                slots = need
+                r = Renderer(m, width=width, height=height)
+                if inset:
+                    small = Renderer(m, width=2 * (width // 6), height=2 * (height // 6))
+            img = r.render(poses[k], view=chart, overlays=ov, time=float(times[k]))
             if small is not None:
-                small.close()
+                pip = small.render(poses[k], view=inset, overlays=ov, annotate=False)
+                ph, pw = pip.shape[:2]
+                img = img.copy()
+                img[-ph - 8 : -4, -pw - 8 : -4] = 255  # white frame
+                img[-ph - 6 : -6, -pw - 6 : -6] = pip
+            if progress:
+                _progress(k + 1, len(times), progress)
+            yield img
+    finally:
+        for rr in (small, r):
+            if rr is not None:
+                rr.close()
+
+
+def _ts_slots(n: int) -> int:
+    """Target-ship bodies to build for ``n`` target ships: 0, or n rounded up to a multiple of 4."""
+    return 0 if n <= 0 else 4 * ((n + 3) // 4)
+
+
+@functools.lru_cache(maxsize=8)
+def _ts_model(k: int) -> "mujoco.MjModel":
+    """The bundled CSEI with ``k`` target-ship bodies (cached; renderers copy it)."""
+    from .sim import load_model
+
+    return load_model(target_ships=k)
 
 
 def render_video(result, path: "str | os.PathLike", *, fps: float = 30.0, progress: bool = False, **kw) -> int:

@@ -57,13 +57,16 @@ import numpy as np
 from .errors import (
     ModelError,
     ModelNotFoundError,
+    NonFiniteError,
     ParameterError,
+    ShapeError,
     SimulationDivergedError,
 )
+from .frames import heading_to_mujoco_quat
 from .thrusters import ACTUATOR_NAMES, ThrusterLimits, saturate
 from .vessel import VesselParams, as_floats, as_vector3, mass_matrix, rotation
 
-__all__ = ["Simulator", "SimResult", "default_model_path", "load_model"]
+__all__ = ["Simulator", "SimResult", "default_model_path", "load_model", "target_ship_bodies", "TS_PARK"]
 
 _INTEGRATORS = {
     "RK4": mujoco.mjtIntegrator.mjINT_RK4,
@@ -93,15 +96,159 @@ def default_model_path() -> Path:
     raise ModelNotFoundError(f"cannot find the CSEI model cse1.xml (looked in {[str(c) for c in candidates]})")
 
 
-def load_model(path: str | os.PathLike | None = None) -> mujoco.MjModel:
-    """Load an MJCF file (default: CSEI) into a ``mujoco.MjModel`` with a clear error."""
+def load_model(path: str | os.PathLike | None = None, target_ships: int = 0) -> mujoco.MjModel:
+    """Load an MJCF file (default: CSEI) into a ``mujoco.MjModel`` with a clear error.
+
+    ``target_ships`` = k > 0 adds k mocap bodies ``ts0`` .. ``ts{k-1}``: target ships (other
+    vessels) drawn as tug-like hulls of primitives (grey-blue hull, white superstructure), with
+    no degrees of freedom and no collisions, so the own ship's qpos, qvel and physics are those
+    of the model without them. They start parked below the water (:data:`TS_PARK`); place them
+    with :meth:`Simulator.set_target_ships` (or :class:`cse1.render.Renderer`, from overlays).
+    """
+    k = _ts_count_arg(target_ships)
     p = default_model_path() if path is None else Path(path)
     if not p.is_file():
         raise ModelNotFoundError(f"model file not found: {str(p)!r}")
     try:
-        return mujoco.MjModel.from_xml_path(str(p))
+        base = mujoco.MjModel.from_xml_path(str(p))
     except ValueError as exc:  # MuJoCo's XML/compile errors
         raise ModelError(f"MuJoCo could not load {str(p)!r}: {exc}") from exc
+    if k == 0:
+        return base
+    try:
+        spec = mujoco.MjSpec.from_file(str(p))
+    except ValueError as exc:
+        raise ModelError(f"MuJoCo could not load {str(p)!r}: {exc}") from exc
+    if spec.body("ts0") is not None:
+        raise ModelError(f"{str(p)!r} already has a body named 'ts0'; cannot add target ships to it")
+    _add_target_ship_bodies(spec, k)
+    try:
+        m = spec.compile()
+    except ValueError as exc:
+        raise ModelError(f"MuJoCo could not compile {str(p)!r} with {k} target ships: {exc}") from exc
+    # The TS bodies must not change any model constant of the own ship's world: keep the
+    # statistics (extent: znear/zfar of renders; mean mass/inertia/size) of the model without.
+    m.stat.extent = base.stat.extent
+    m.stat.center[:] = base.stat.center
+    m.stat.meaninertia = base.stat.meaninertia
+    m.stat.meanmass = base.stat.meanmass
+    m.stat.meansize = base.stat.meansize
+    return m
+
+
+# --------------------------------------------------------------------------------------------
+# target ships: mocap bodies (visual only)
+# --------------------------------------------------------------------------------------------
+
+#: Where unused target-ship bodies wait, in MuJoCo world coordinates [m]: under the (opaque)
+#: water surface below the origin. ``mj_resetData`` puts them back here.
+TS_PARK = (0.0, 0.0, -10.0)
+
+#: Most target ships a model can be given.
+MAX_TARGET_SHIPS = 256
+
+# A tug-like hull of primitives, about CSEI's size (L = 1.105 m, B = 0.248 m over the fender
+# band), in the body frame of MuJoCo (x forward, y port, z up; z = 0 is the waterline):
+# (name, type, size, pos, rgba). Colours: grey-blue hull, white superstructure, a funnel with a
+# band in the legend colour of target ships.
+_TS_HULL = (0.36, 0.44, 0.54, 1.0)
+_TS_DARK = (0.10, 0.11, 0.13, 1.0)
+_TS_DECK = (0.27, 0.33, 0.41, 1.0)
+_TS_WHITE = (0.95, 0.95, 0.93, 1.0)
+_TS_WINDOW = (0.08, 0.14, 0.22, 1.0)
+_TS_BAND = (0.85, 0.15, 0.12, 1.0)  # cse1.style "target_ship"
+_BOX = mujoco.mjtGeom.mjGEOM_BOX
+_ELL = mujoco.mjtGeom.mjGEOM_ELLIPSOID
+_CYL = mujoco.mjtGeom.mjGEOM_CYLINDER
+_TS_GEOMS = (
+    ("hull_mid", _BOX, (0.36425, 0.12, 0.06), (-0.06425, 0.0, 0.0), _TS_HULL),
+    ("hull_bow", _ELL, (0.2485, 0.12, 0.06), (0.30, 0.0, 0.0), _TS_HULL),
+    ("hull_stern", _CYL, (0.12, 0.06, 0.0), (-0.4285, 0.0, 0.0), _TS_HULL),
+    ("fender_mid", _BOX, (0.36425, 0.124, 0.012), (-0.06425, 0.0, 0.062), _TS_DARK),
+    ("fender_bow", _ELL, (0.2525, 0.124, 0.012), (0.30, 0.0, 0.062), _TS_DARK),
+    ("fender_stern", _CYL, (0.124, 0.012, 0.0), (-0.4285, 0.0, 0.062), _TS_DARK),
+    ("deck", _BOX, (0.40, 0.112, 0.004), (-0.09, 0.0, 0.072), _TS_DECK),
+    ("deck_bow", _ELL, (0.235, 0.112, 0.004), (0.30, 0.0, 0.072), _TS_DECK),
+    ("deckhouse", _BOX, (0.19, 0.075, 0.04), (0.07, 0.0, 0.116), _TS_WHITE),
+    ("wheelhouse", _BOX, (0.08, 0.08, 0.05), (0.18, 0.0, 0.206), _TS_WHITE),
+    ("windows", _BOX, (0.082, 0.082, 0.014), (0.18, 0.0, 0.228), _TS_WINDOW),
+    ("mast", _CYL, (0.008, 0.09, 0.0), (0.16, 0.0, 0.346), _TS_WHITE),
+    ("funnel", _CYL, (0.034, 0.06, 0.0), (-0.08, 0.0, 0.216), _TS_WHITE),
+    ("funnel_band", _CYL, (0.0345, 0.018, 0.0), (-0.08, 0.0, 0.258), _TS_BAND),
+    ("winch", _BOX, (0.05, 0.06, 0.02), (-0.30, 0.0, 0.096), _TS_DARK),
+)
+
+
+def _ts_count_arg(k) -> int:
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not (0 <= k <= MAX_TARGET_SHIPS):
+        raise ParameterError(f"target_ships must be an integer in [0, {MAX_TARGET_SHIPS}], got {k!r}")
+    return int(k)
+
+
+def _add_target_ship_bodies(spec: "mujoco.MjSpec", k: int) -> None:
+    """Add mocap bodies ``ts0`` .. ``ts{k-1}`` (visual geoms only) to the world of ``spec``."""
+    for i in range(k):
+        body = spec.worldbody.add_body(name=f"ts{i}", mocap=True, pos=list(TS_PARK), quat=[1.0, 0.0, 0.0, 0.0])
+        for name, gtype, size, pos, rgba in _TS_GEOMS:
+            body.add_geom(
+                name=f"ts{i}_{name}", type=gtype, size=list(size), pos=list(pos), rgba=list(rgba),
+                contype=0, conaffinity=0, group=0,
+            )
+
+
+def target_ship_bodies(model: mujoco.MjModel) -> tuple[int, ...]:
+    """Body ids of the target ships ``ts0``, ``ts1``, ... of ``model`` (consecutive names).
+
+    Raises ModelError if one of them is not a mocap body.
+    """
+    ids = []
+    while True:
+        name = f"ts{len(ids)}"
+        bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+        if bid < 0:
+            return tuple(ids)
+        if model.body_mocapid[bid] < 0:
+            raise ModelError(f"target-ship body {name!r} must be a mocap body (see cse1.sim.load_model)")
+        ids.append(bid)
+
+
+def _as_ts_poses(poses, count: int) -> np.ndarray:
+    """``poses`` as a finite (n, 3) float array of NE poses with n <= ``count``, or raise."""
+    try:
+        arr = np.array(poses, dtype=float)
+    except (TypeError, ValueError):
+        raise ShapeError(f"target-ship poses must be an (n, 3) array of (x North, y East, psi), got {poses!r}") from None
+    if arr.size == 0:
+        arr = arr.reshape(0, 3)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ShapeError(f"target-ship poses must be an (n, 3) array of (x North, y East, psi), got shape {arr.shape}")
+    if arr.shape[0] > count:
+        raise ParameterError(
+            f"got {arr.shape[0]} target-ship poses, but the model has {count} target-ship bodies "
+            f"(make it with load_model(target_ships={arr.shape[0]}) or Simulator(target_ships={arr.shape[0]}))"
+        )
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        i, j = (int(v) for v in np.argwhere(bad)[0])
+        raise NonFiniteError(f"target-ship pose [{i}] must be finite, got {arr[i].tolist()} (column {j})")
+    far = np.abs(arr[:, :2]) > MAX_DISTANCE
+    if far.any():
+        i = int(np.argwhere(far)[0][0])
+        raise ParameterError(f"target-ship pose [{i}] position {arr[i, :2].tolist()} m is out of range (|x|, |y| <= {MAX_DISTANCE:g})")
+    return arr
+
+
+def _place_target_ships(d: mujoco.MjData, mocap_ids, poses: np.ndarray) -> None:
+    """Write NE poses (n, 3) to the mocap bodies ``mocap_ids``; park the rest (no validation)."""
+    n = len(poses)
+    for k, mid in enumerate(mocap_ids):
+        if k < n:
+            x, y, psi = poses[k]
+            d.mocap_pos[mid] = (x, -y, 0.0)  # {n} (North, East) -> MuJoCo (x North, y West)
+            d.mocap_quat[mid] = heading_to_mujoco_quat(psi)  # -psi about +z
+        else:
+            d.mocap_pos[mid] = TS_PARK
+            d.mocap_quat[mid] = (1.0, 0.0, 0.0, 0.0)
 
 
 # --------------------------------------------------------------------------------------------
@@ -352,6 +499,11 @@ class Simulator:
     integrator : {"RK4", "Euler", "implicit", "implicitfast"}
         MuJoCo integrator. RK4 (default) reproduces (3.1.5) to ~1e-10 m over 100 s; the
         semi-implicit Euler integrator is first order and does not.
+    target_ships : int or None
+        Number of target-ship mocap bodies (``ts0``, ``ts1``, ...; see :func:`load_model`). With a
+        path or None as ``model``, the model is loaded with that many; a given ``MjModel`` must
+        have exactly that many. None (default): whatever the model has (none in the bundled
+        MJCF). Place them with :meth:`set_target_ships`; they never act on the own ship.
 
     Notes
     -----
@@ -370,6 +522,7 @@ class Simulator:
         limits: ThrusterLimits | None = None,
         hydrodynamics: bool = True,
         integrator: str = "RK4",
+        target_ships: int | None = None,
     ) -> None:
         if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating)):
             raise ParameterError(f"dt must be a number of seconds, got {dt!r}")
@@ -386,12 +539,22 @@ class Simulator:
         if not isinstance(self.limits, ThrusterLimits):
             raise ParameterError(f"limits must be a ThrusterLimits, got {type(self.limits).__name__}")
 
+        n_ts = None if target_ships is None else _ts_count_arg(target_ships)
         if isinstance(model, mujoco.MjModel):
             m = model
         elif model is None or isinstance(model, (str, os.PathLike)):
-            m = load_model(model)
+            m = load_model(model, target_ships=n_ts or 0)
         else:
             raise ModelError(f"model must be an MJCF path or a mujoco.MjModel, got {type(model).__name__}")
+        ts_bodies = target_ship_bodies(m)
+        if n_ts is not None and len(ts_bodies) != n_ts:
+            raise ParameterError(
+                f"target_ships = {n_ts}, but the given model has {len(ts_bodies)} target-ship bodies "
+                f"(make it with cse1.sim.load_model(target_ships={n_ts}))"
+            )
+        self._ts_bodies = ts_bodies
+        self._ts_mocap = tuple(int(m.body_mocapid[b]) for b in ts_bodies)
+        self._ts_poses = np.zeros((0, 3))
         self._model = m
         m.opt.timestep = float(dt)
         m.opt.integrator = _INTEGRATORS[integrator]
@@ -561,6 +724,33 @@ class Simulator:
         """Total body force of the last step's inputs: B_e u + tau [N, N, N m]."""
         return self._b_e @ self._u + np.array(self._tau_user)
 
+    # ---------------------------------------------------------------- target ships
+    @property
+    def target_ship_count(self) -> int:
+        """Number of target-ship bodies (``ts0`` ..) in the model."""
+        return len(self._ts_bodies)
+
+    @property
+    def target_ship_poses(self) -> np.ndarray:
+        """The poses last given to :meth:`set_target_ships`, (n, 3) [m, m, rad] (a copy)."""
+        return self._ts_poses.copy()
+
+    def set_target_ships(self, poses) -> None:
+        """Place the target ships: ``poses`` (n, 3) of (x North, y East, psi) [m, m, rad] in {n}.
+
+        Row k goes to body ``ts{k}``; n may be less than :attr:`target_ship_count` (the other
+        bodies are parked below the water, :data:`TS_PARK`), not more. Writes ``data.mocap_pos``
+        = (x, -y, 0) and ``data.mocap_quat`` = rotation by -psi about MuJoCo's +z (heading
+        clockwise from North); MuJoCo's body poses (``data.xpos``) follow at the next step or
+        ``mj_forward``. Mocap bodies have no degrees of freedom and no contacts: the own ship's
+        motion is exactly that without them. :meth:`reset` parks them again.
+        """
+        self._check_open()
+        arr = _as_ts_poses(poses, len(self._ts_bodies))
+        _place_target_ships(self._data, self._ts_mocap, arr)
+        arr.setflags(write=False)
+        self._ts_poses = arr
+
     @property
     def thrust_matrix(self) -> np.ndarray:
         """B_e of the model as MuJoCo sees it, shape (3, 5): tau = B_e u in {b}."""
@@ -582,6 +772,7 @@ class Simulator:
         self._tau_user[:] = [0.0, 0.0, 0.0]
         self._u[:] = 0.0
         d.ctrl[:] = 0.0
+        self._ts_poses = np.zeros((0, 3))  # mj_resetData parked the target ships
         mujoco.mj_forward(self._model, d)
         self._warnings0 = int(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
 
