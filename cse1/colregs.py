@@ -46,17 +46,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import checks
 from .errors import NonFiniteError, ParameterError, ShapeError
 from .frames import wrap_angle
 from .vessel import LENGTH
 
 __all__ = [
+    "AvoidanceRegion",
     "ColregsParams",
     "Encounter",
     "EncounterTracker",
     "Geometry",
     "classify",
+    "RegionParams",
+    "avoidance_region",
+    "disk_cells",
+    "escape_corridor",
     "geometry",
+    "point_cells",
+    "rectangle_cells",
 ]
 
 HULL_LENGTH = LENGTH  # Table 6.2.1a (cse1.vessel)
@@ -327,6 +335,10 @@ class EncounterTracker:
       opening (d_dot > 0) and larger than ``clear_range``, or the TS has left R_d
       (d > ``detection_radius``). Then the state returns to ``NONE``, and the same update
       classifies afresh (so a TS already receding or out of range gives ``NONE``).
+    * Released (past and clear, still inside R_d): a new rule needs a new risk of collision,
+      a CPA ahead (tcpa > 0) closer than ``clear_range``. Without this, an OS turning back
+      onto its course just behind a TS it has passed would make the range close again and
+      flip through rules at close range. Leaving R_d ends the release.
 
     One tracker per TS. Parameters are those of :class:`ColregsParams`.
 
@@ -334,6 +346,8 @@ class EncounterTracker:
     ----------
     state : Encounter
         The active rule (``NONE`` before the first update).
+    released : bool
+        A rule was released (past and clear) and the TS has not left R_d since.
     last_geometry : Geometry or None
         The geometry of the last update.
     """
@@ -343,11 +357,13 @@ class EncounterTracker:
             raise ParameterError(f"params must be a ColregsParams, got {params!r}")
         self.params = params
         self.state = Encounter.NONE
+        self.released = False
         self.last_geometry: Geometry | None = None
 
     def reset(self) -> None:
         """Back to the safe state ``NONE``."""
         self.state = Encounter.NONE
+        self.released = False
         self.last_geometry = None
 
     def update(self, os_pose, os_vel, ts_pose, ts_vel) -> Encounter:
@@ -372,11 +388,373 @@ class EncounterTracker:
         """
         g = geometry(os_pose, os_vel, ts_pose, ts_vel)
         p = self.params
+        if g.range > p.detection_radius:
+            self.released = False
         if self.state is not Encounter.NONE:
             past_and_clear = g.range_rate > 0.0 and g.range > p.clear_range
             if past_and_clear or g.range > p.detection_radius:
                 self.state = Encounter.NONE
+                self.released = g.range <= p.detection_radius
         if self.state is Encounter.NONE:
-            self.state = _classify_geometry(g, p)
+            new = _classify_geometry(g, p)
+            if self.released and new is not Encounter.NONE and not (0.0 < g.tcpa and g.dcpa < p.clear_range):
+                new = Encounter.NONE  # past and clear: only a new risk of collision re-engages
+            self.state = new
         self.last_geometry = g
         return self.state
+
+
+# ============================================================================================
+# Adaptive avoidance regions (4.2.5, eq. 4.2.20) and the trap fix
+# ============================================================================================
+
+
+@dataclass(frozen=True)
+class RegionParams:
+    """Shape of the adaptive avoidance regions (4.2.5).
+
+    The thesis describes the regions in words only ("in a HO situation, it will cover an area
+    in front of the TS and be extended to its starboard side"; rectangles after Chiang and
+    Tapia 2018; "adjusted according to the sensed velocity of the approaching TS and the
+    distance between the two vessels relative to the OS body-fixed frame", (4.2.20); "shifted
+    slightly ahead of the object" for OT) and gives no dimensions. These are cse1's choices,
+    explained in ``docs/colregs.md``.
+
+    Every region is a rectangle in the TS frame {t} (x_t along the TS heading, y_t to its
+    starboard), ``x_t in [-c, c + l]``, ``y_t in [-c - s_p, c + s_s]``, around the TS disk
+    with half-width ``c = r_ts + clearance`` and a forward extension ``l = U_ts t_ahead`` (the
+    TS's progress while the OS gets there).
+
+    Parameters
+    ----------
+    clearance_head_on : float, default 2 L = 2.21  [m]
+        Rule 14. 6.4.2: "a safe distance of at least 2 times its ship length".
+    clearance_give_way : float, default 5 L = 5.525  [m]
+        Rule 15. 6.4.2: "a margin of 5 times the OS length".
+    clearance_overtaking : float, default 2 L  [m]
+        Rule 13 (not stated in the thesis; as HO).
+    side_extension : float, default 0.5  [-]
+        HO: the blocked (starboard) side reaches ``c + max(side_extension * d, y_os + c)``
+        from the TS (d the range, y_os the OS's lateral offset on that side, from (4.2.20)),
+        so that the rule-breaking side is also the long way round. OT: ``c + max(0, y_os + c)``.
+    horizon : float, default 60.0  [s]
+        Longest look-ahead t_ahead for the forward extension.
+    stand_on_act_time : float, default 25.0  [s]
+        Rule 17: a stand-on OS keeps course and speed while the TS can still act; once the
+        time to the CPA is below this and the CPA is closer than ``clearance_head_on`` + the
+        two radii, the OS acts (stops and, if the TS is still coming at it, gets out of its
+        way). Rule 17(a)(ii)/(b).
+    core_clearance : float, default L / 2  [m]
+        Radius added to the TS disk for its *core*: cells an escape corridor never crosses.
+    escape : bool, default True
+        The trap fix (module docs): no region covers the cells the OS is in, and if the OS is
+        inside a region an escape corridor of cells to free water, away from the TS and never
+        through its core, is cut out of it. ``False`` gives the thesis' behaviour (the OS can
+        be trapped, Fig. 6.4.10).
+    rasterise : {"centre", "overlap"}, default "centre"
+        Which cells a region blocks: those whose centre lies in it (the thesis: "nodes located
+        within the avoidance region are classified as obstacles"), or every cell it overlaps
+        (more conservative; on 3 m cells it can wall a vessel into a corner).
+    """
+
+    clearance_head_on: float = 2 * HULL_LENGTH
+    clearance_give_way: float = 5 * HULL_LENGTH
+    clearance_overtaking: float = HULL_LENGTH
+    side_extension: float = 0.5
+    horizon: float = 60.0
+    stand_on_act_time: float = 25.0
+    core_clearance: float = HULL_LENGTH / 2
+    escape: bool = True
+    rasterise: str = "centre"
+
+    def __post_init__(self) -> None:
+        for name in ("clearance_head_on", "clearance_give_way", "clearance_overtaking", "core_clearance"):
+            object.__setattr__(self, name, checks.non_negative(getattr(self, name), f"RegionParams.{name}", "m"))
+        object.__setattr__(self, "side_extension",
+                           checks.non_negative(self.side_extension, "RegionParams.side_extension", "-"))
+        object.__setattr__(self, "horizon", checks.non_negative(self.horizon, "RegionParams.horizon", "s"))
+        object.__setattr__(self, "stand_on_act_time",
+                           checks.non_negative(self.stand_on_act_time, "RegionParams.stand_on_act_time", "s"))
+        if not isinstance(self.escape, bool):
+            raise ParameterError(f"RegionParams.escape must be True or False, got {self.escape!r}")
+        if self.rasterise not in ("centre", "overlap"):
+            raise ParameterError(f"RegionParams.rasterise must be 'centre' or 'overlap', got {self.rasterise!r}")
+
+    def clearance(self, rule: Encounter) -> float:
+        """The clearance [m] of a rule's region (0 for rules without a region)."""
+        if rule is Encounter.HEAD_ON:
+            return self.clearance_head_on
+        if rule is Encounter.GIVE_WAY:
+            return self.clearance_give_way
+        if rule in (Encounter.OVERTAKING_PORT, Encounter.OVERTAKING_STARBOARD):
+            return self.clearance_overtaking
+        return 0.0
+
+
+@dataclass(frozen=True)
+class AvoidanceRegion:
+    """A rectangular avoidance region in the frame {t} of one TS (4.2.5).
+
+    Attributes
+    ----------
+    rule : Encounter
+        The rule it enforces.
+    ts_pose : (x, y, psi)
+        The TS pose in {n} [m, m, rad]; {t} has its origin at the TS centre, x_t along psi,
+        y_t to the TS's starboard.
+    x_aft, x_fore : float  [m]
+        Extent along x_t (x_aft < 0 < x_fore).
+    y_port, y_stbd : float  [m]
+        Extent along y_t (y_port < 0 < y_stbd).
+    """
+
+    rule: Encounter
+    ts_pose: tuple[float, float, float]
+    x_aft: float
+    x_fore: float
+    y_port: float
+    y_stbd: float
+
+    def to_ts_frame(self, points) -> np.ndarray:
+        """NE points (n, 2) [m] in {t} (x_t forward, y_t starboard of the TS)."""
+        p = np.asarray(points, dtype=float).reshape(-1, 2)
+        x0, y0, psi = self.ts_pose
+        c, s = math.cos(psi), math.sin(psi)
+        d = p - (x0, y0)
+        return np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
+
+    def corners(self) -> np.ndarray:
+        """The four corners in {n}, (4, 2) [m], counter-clockwise seen North-up/East-right."""
+        x0, y0, psi = self.ts_pose
+        c, s = math.cos(psi), math.sin(psi)
+        loc = np.array([[self.x_aft, self.y_port], [self.x_fore, self.y_port],
+                        [self.x_fore, self.y_stbd], [self.x_aft, self.y_stbd]])
+        return np.column_stack([x0 + c * loc[:, 0] - s * loc[:, 1], y0 + s * loc[:, 0] + c * loc[:, 1]])
+
+    def contains(self, points) -> np.ndarray:
+        """Whether NE points (n, 2) [m] lie in the closed rectangle (bool array (n,))."""
+        q = self.to_ts_frame(points)
+        return ((q[:, 0] >= self.x_aft) & (q[:, 0] <= self.x_fore)
+                & (q[:, 1] >= self.y_port) & (q[:, 1] <= self.y_stbd))
+
+    def cells(self, shape: tuple[int, int], cell: tuple[float, float], rasterise: str = "centre") -> np.ndarray:
+        """Grid cells (``grid[i, j]`` centred at ((i+1/2) dX, (j+1/2) dY)) the region blocks.
+
+        ``rasterise="centre"``: the cells whose centre lies in the closed rectangle (the
+        thesis' "nodes located within the avoidance region"). ``"overlap"``: the cells that
+        share an area with it (separating axis test; touching along an edge or at a corner
+        does not count), more conservative.
+        """
+        if rasterise == "overlap":
+            return rectangle_cells(self.corners(), shape, cell)
+        if rasterise != "centre":
+            raise ParameterError(f"rasterise must be 'centre' or 'overlap', got {rasterise!r}")
+        nx, ny = int(shape[0]), int(shape[1])
+        cx, cy = np.meshgrid((np.arange(nx) + 0.5) * cell[0], (np.arange(ny) + 0.5) * cell[1], indexing="ij")
+        return self.contains(np.column_stack([cx.ravel(), cy.ravel()])).reshape(nx, ny)
+
+
+def rectangle_cells(corners, shape: tuple[int, int], cell: tuple[float, float]) -> np.ndarray:
+    """Cells of an (nx, ny) grid whose area overlaps the convex quadrilateral ``corners`` (4, 2).
+
+    Separating axis test, vectorised over all cells: the rectangle and a cell are disjoint iff
+    their projections are disjoint on one of the four axes (x, y and the rectangle's two edge
+    directions). Overlap must be positive (> 1e-9 m) on every axis.
+    """
+    P = np.asarray(corners, dtype=float).reshape(4, 2)
+    nx, ny = int(shape[0]), int(shape[1])
+    dX, dY = float(cell[0]), float(cell[1])
+    eps = 1e-9
+    x_lo = np.arange(nx)[:, None] * dX + np.zeros((1, ny))
+    y_lo = np.zeros((nx, 1)) + np.arange(ny)[None, :] * dY
+    x_hi, y_hi = x_lo + dX, y_lo + dY
+    hit = (x_hi > P[:, 0].min() + eps) & (x_lo < P[:, 0].max() - eps)
+    hit &= (y_hi > P[:, 1].min() + eps) & (y_lo < P[:, 1].max() - eps)
+    cell_corners = np.stack([np.stack([x_lo, y_lo], -1), np.stack([x_hi, y_lo], -1),
+                             np.stack([x_hi, y_hi], -1), np.stack([x_lo, y_hi], -1)], axis=-2)
+    for k in (0, 1):
+        edge = P[k + 1] - P[k]
+        n = np.hypot(*edge)
+        if n == 0.0:
+            continue
+        a = edge / n
+        proj_r = P @ a
+        proj_c = cell_corners @ a
+        hit &= (proj_c.max(-1) > proj_r.min() + eps) & (proj_c.min(-1) < proj_r.max() - eps)
+    return hit
+
+
+def avoidance_region(
+    rule: Encounter,
+    os_pose,
+    os_speed: float,
+    ts_pose,
+    ts_speed: float,
+    ts_radius: float,
+    params: RegionParams = RegionParams(),
+) -> AvoidanceRegion | None:
+    """The adaptive avoidance region a rule demands (4.2.5), or None (SO, NONE).
+
+    Parameters
+    ----------
+    rule : Encounter
+        The active rule of the OS with respect to this TS.
+    os_pose, ts_pose : (x, y, psi)
+        Poses in {n} [m, m, rad].
+    os_speed : float
+        OS speed U [m/s] (the planned cruise speed, > 0).
+    ts_speed, ts_radius : float
+        TS speed [m/s] (>= 0) and disk radius [m] (> 0).
+    params : RegionParams
+
+    Returns
+    -------
+    AvoidanceRegion or None
+        With d = |Delta p| = |Delta p_1| (4.2.20), c = r_ts + clearance(rule), the OS position
+        (x_o, y_o) in {t}:
+
+        ======  ===================================  ==========================================
+        rule    forward extension l = U_ts t_ahead   blocked side
+        ======  ===================================  ==========================================
+        HO      t_ahead = d / (U + U_ts) (meeting)   starboard: y_stbd = c + max(k d, y_o + c)
+        GW      t_ahead = d / U, and l >= d + c       none (the OS must pass astern)
+        OTp     t_ahead = d / (U - U_ts)             starboard: y_stbd = c + max(0, y_o + c)
+        OTs     t_ahead = d / (U - U_ts)             port: y_port = -c - max(0, -y_o + c)
+        ======  ===================================  ==========================================
+
+        t_ahead is capped at ``horizon`` (and is the cap when U <= U_ts); k = ``side_extension``.
+        The aft edge is x_t = -c, except for OT (the OS comes from astern and passes
+        alongside): x_t = -(r_ts + ``core_clearance``).
+        The blocked side of HO and OT_p is the TS's starboard side, so the OS passes along the
+        TS's port side (port to port in HO, Rule 14; OT_p as in :class:`Encounter`); OT_s
+        mirrors it. In GW the region covers the TS and its track ahead, so the short way
+        round is astern (Rule 15). SO and NONE have no region: a stand-on OS keeps its course
+        (the planner decides when it must act, Rule 17).
+    """
+    if not isinstance(rule, Encounter):
+        raise ParameterError(f"rule must be an Encounter, got {rule!r}")
+    if not isinstance(params, RegionParams):
+        raise ParameterError(f"params must be a RegionParams, got {params!r}")
+    p1 = _vector("os_pose", os_pose, 3)
+    p2 = _vector("ts_pose", ts_pose, 3)
+    U = checks.positive(os_speed, "os_speed", "m/s")
+    Uts = checks.non_negative(ts_speed, "ts_speed", "m/s")
+    r_ts = checks.positive(ts_radius, "ts_radius", "m")
+    if rule in (Encounter.NONE, Encounter.STAND_ON):
+        return None
+    dp = p2[:2] - p1[:2]
+    d = float(math.hypot(dp[0], dp[1]))  # = |Delta p_1| = |R(psi_1)^T Delta p| (4.2.20)
+    c = r_ts + params.clearance(rule)
+    if rule is Encounter.HEAD_ON:
+        closing = U + Uts
+    elif rule is Encounter.GIVE_WAY:
+        closing = U
+    else:
+        closing = U - Uts
+    t_ahead = params.horizon if closing <= 0 else min(d / closing, params.horizon)
+    fore = c + Uts * t_ahead
+    if rule is Encounter.GIVE_WAY:
+        # the track ahead is closed at least as far as the OS is away, so that crossing ahead
+        # of the TS is never the short way round (Rule 15)
+        fore = max(fore, d + 2 * c)
+    cp, sp = math.cos(p2[2]), math.sin(p2[2])
+    y_o = -sp * (-dp[0]) + cp * (-dp[1])  # OS lateral offset in {t} (+ starboard of the TS)
+    y_port, y_stbd = -c, c
+    k = params.side_extension
+    if rule is Encounter.HEAD_ON:
+        y_stbd = c + max(k * d, y_o + c)
+    elif rule is Encounter.OVERTAKING_PORT:
+        y_stbd = c + max(k * d, y_o + c)
+    elif rule is Encounter.OVERTAKING_STARBOARD:
+        y_port = -c - max(k * d, -y_o + c)
+    # overtaking: the OS comes from astern and passes alongside, so the region starts at the
+    # TS's stern (its disk plus the core clearance), not a full clearance behind it
+    aft = -(r_ts + params.core_clearance) if rule in (Encounter.OVERTAKING_PORT, Encounter.OVERTAKING_STARBOARD) else -c
+    return AvoidanceRegion(rule, (float(p2[0]), float(p2[1]), float(p2[2])), aft, fore, y_port, y_stbd)
+
+
+def disk_cells(centre, radius: float, shape: tuple[int, int], cell: tuple[float, float]) -> np.ndarray:
+    """Cells whose closed rectangle meets the closed disk (centre [m], radius [m])."""
+    cx, cy = float(centre[0]), float(centre[1])
+    nx, ny = int(shape[0]), int(shape[1])
+    dX, dY = float(cell[0]), float(cell[1])
+    xs = np.arange(nx) * dX
+    ys = np.arange(ny) * dY
+    qx = np.clip(cx, xs, xs + dX)[:, None]
+    qy = np.clip(cy, ys, ys + dY)[None, :]
+    return (qx - cx) ** 2 + (qy - cy) ** 2 <= radius**2
+
+
+def point_cells(point, shape: tuple[int, int], cell: tuple[float, float], tol: float = 1e-9) -> np.ndarray:
+    """Cells whose closed rectangle contains the point (1, 2 or 4 cells; none if outside)."""
+    return disk_cells(point, tol, shape, cell)
+
+
+def escape_corridor(
+    blocked: np.ndarray,
+    forbidden: np.ndarray,
+    start_cells: np.ndarray,
+    away_from,
+    cell: tuple[float, float],
+) -> np.ndarray | None:
+    """Cells to cut out of avoidance regions so the OS can leave them (the trap fix).
+
+    A breadth-first search over 4-connected cells from the OS's cells through ``blocked``
+    cells that are not ``forbidden`` (static obstacles, TS cores), until a cell that is not
+    blocked is reached. Among the shortest corridors it prefers cells far from ``away_from``
+    (the TS position [m]): neighbours are visited farthest first.
+
+    Parameters
+    ----------
+    blocked : (nx, ny) bool
+        Region cells (the cells the corridor may cross).
+    forbidden : (nx, ny) bool
+        Cells it must not cross (and cannot end in).
+    start_cells : (nx, ny) bool
+        The cells the OS is in.
+    away_from : (x, y)
+        Point the corridor should lead away from [m].
+    cell : (dX, dY)
+
+    Returns
+    -------
+    (nx, ny) bool or None
+        The corridor (start cells included, the free cell reached excluded), or None if free
+        water cannot be reached without crossing a forbidden cell.
+    """
+    nx, ny = blocked.shape
+    centres_x = (np.arange(nx) + 0.5) * cell[0]
+    centres_y = (np.arange(ny) + 0.5) * cell[1]
+    ax, ay = float(away_from[0]), float(away_from[1])
+    parent: dict[tuple[int, int], tuple[int, int] | None] = {}
+    frontier = []
+    for i, j in np.argwhere(start_cells):
+        key = (int(i), int(j))
+        parent[key] = None
+        frontier.append(key)
+    if not frontier:
+        return None
+    # a start cell that is already free: nothing to cut
+    for key in frontier:
+        if not blocked[key] and not forbidden[key]:
+            return np.zeros_like(blocked)
+    while frontier:
+        nxt = []
+        for i, j in frontier:
+            nbrs = [(i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)]
+            nbrs = [(a, b) for a, b in nbrs if 0 <= a < nx and 0 <= b < ny and (a, b) not in parent]
+            nbrs.sort(key=lambda ab: -((centres_x[ab[0]] - ax) ** 2 + (centres_y[ab[1]] - ay) ** 2))
+            for a, b in nbrs:
+                if forbidden[a, b]:
+                    continue
+                parent[(a, b)] = (i, j)
+                if not blocked[a, b]:
+                    out = np.zeros_like(blocked)
+                    node = parent[(a, b)]
+                    while node is not None:
+                        out[node] = True
+                        node = parent[node]
+                    return out
+                nxt.append((a, b))
+        frontier = nxt
+    return None
