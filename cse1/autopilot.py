@@ -43,6 +43,10 @@ class AutopilotGains:
     kd_psi : float  [N m s / rad] (acts on the measured yaw rate r)
     kp_u : float    [N s / m]
     ki_u : float    [N / m]
+    kp_v : float    [N s / m]
+        Sway-velocity damping: a side force Y = -kp_v v with no yaw moment (BT and VSPs
+        together). CSEI is fully actuated; without it the hull drifts sideways in turns
+        (the large Y_r of Table A.2), so the course differs from the heading. 0 turns it off.
     """
 
     kp_psi: float = 3.0
@@ -50,9 +54,10 @@ class AutopilotGains:
     kd_psi: float = 6.0
     kp_u: float = 6.0
     ki_u: float = 1.5
+    kp_v: float = 8.0
 
     def __post_init__(self) -> None:
-        for name in ("kp_psi", "ki_psi", "kd_psi", "kp_u", "ki_u"):
+        for name in ("kp_psi", "ki_psi", "kd_psi", "kp_u", "ki_u", "kp_v"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise ParameterError(f"AutopilotGains.{name} must be a non-negative number, got {v!r}")
@@ -75,6 +80,10 @@ class HeadingSpeedAutopilot:
     def __post_init__(self) -> None:
         B = self.sim.thrust_matrix
         self._arm = float(B[2, 4] - 0.5 * (B[2, 1] + B[2, 3]))  # N per unit couple force
+        # pure side force: BT a Y, each VSP b Y sideways, a + 2 b = 1, no yaw moment
+        l_bt, l_vsp = float(B[2, 4]), 0.5 * float(B[2, 1] + B[2, 3])
+        self._sway_bt = -l_vsp / (l_bt - l_vsp)
+        self._sway_vsp = 0.5 * (1.0 - self._sway_bt)
         self._i_psi = 0.0
         self._i_u = 0.0
 
@@ -88,10 +97,18 @@ class HeadingSpeedAutopilot:
         e_u = float(nu[0] - u_d)
         N = -g.kp_psi * e_psi - g.ki_psi * self._i_psi - g.kd_psi * float(nu[2])
         X = -g.kp_u * e_u - g.ki_u * self._i_u
-        # split into the couple F (BT +F, each VSP -F/2 sideways) and VSP forward thrust X/2 each
+        Y = -g.kp_v * float(nu[1])
+        # split into the couple F (BT +F, each VSP -F/2 sideways), VSP forward thrust X/2 each,
+        # and the side force Y (BT a Y, each VSP b Y); the yaw couple has priority
         F = N / self._arm
         F = max(-lim.bt_max, min(lim.bt_max, F))
-        half_side = 0.5 * F
+        if Y != 0.0:
+            room_bt = lim.bt_max - abs(F)
+            Y = max(-room_bt / self._sway_bt, min(room_bt / self._sway_bt, Y))
+        bt = F + self._sway_bt * Y
+        half_side = 0.5 * F - self._sway_vsp * Y  # each VSP's side force is -half_side
+        if abs(half_side) > lim.vsp_max:
+            half_side = math.copysign(lim.vsp_max, half_side)
         x_room = math.sqrt(max(lim.vsp_max**2 - half_side**2, 0.0))
         x_half = max(-x_room, min(x_room, 0.5 * X))
         saturated_yaw = abs(F * self._arm - N) > 1e-12
@@ -101,7 +118,7 @@ class HeadingSpeedAutopilot:
             self._i_psi += e_psi * dt
         if not saturated_u:
             self._i_u += e_u * dt
-        return np.array([x_half, -half_side, x_half, -half_side, F])
+        return np.array([x_half, -half_side, x_half, -half_side, bt])
 
 
 @dataclass
