@@ -18,6 +18,12 @@ grade --folder DIR --csv FILE [--json FILE]
     Grade every ``*.ipynb`` in DIR: one CSV row per notebook (``notebook, lesson, score,
     max_score`` and one column per graded test), ``--json`` with all the reports. Exit 2 if
     some notebook could not be graded (its row has score 0 and an empty lesson).
+run SCENARIO [--vessel mujoco|kinematic] [--seed N] [--plot FILE] [--video FILE] [--json FILE]
+    Run an encounter scenario (a built-in name, see ``--list``, or a .toml/.json file) with the
+    receding-horizon planner and LOS path following: prints the outcome figures, ``--plot``
+    writes snapshots like Figs. 6.4.4-6.4.8, ``--video`` an offscreen MuJoCo video (chart
+    view, chase inset), ``--json`` the outcome. Exit 0 when the run completes, whatever the
+    outcome; 2 for bad input.
 course build [--check] [--solutions DIR] [--lessons DIR]
     Generate the student notebooks ``lessons/NN_*.ipynb`` from ``course/solutions/``
     (``--check``: only check that the committed ones are up to date).
@@ -217,6 +223,52 @@ def _cmd_video(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .errors import ParameterError
+    from .scenarios import available, load
+
+    if args.list:
+        for name in available():
+            print(f"{name:24s} {load(name).description.splitlines()[0] if load(name).description else ''}")
+        return 0
+    if args.scenario is None:
+        raise ParameterError("run needs a SCENARIO (a built-in name or a .toml/.json file); see cse1 run --list")
+    if args.video and Path(args.video).suffix.lower() not in (".mp4", ".gif"):
+        raise ParameterError(f"--video must end in .mp4 or .gif, got {args.video!r}")
+    from .runner import run
+
+    sc = load(args.scenario)
+    progress = not args.no_progress
+    print(f"cse1 run {sc.name}: {len(sc.ships)} target ship(s), {args.vessel} vessel")
+    log = run(sc, vessel=args.vessel, seed=args.seed, T_max=args.T_max, progress=progress)
+    print(log.summary())
+    if args.plot:
+        from .plots import plt
+
+        fig = log.plot()
+        fig.savefig(args.plot, dpi=110)
+        plt.close(fig)
+        print(f"wrote {args.plot}")
+    if args.json:
+        payload = {"cse1_version": __version__, "scenario": sc.name, "vessel": args.vessel,
+                   "seed": sc.seed if args.seed is None else args.seed, "outcome": log.outcome.as_dict()}
+        Path(args.json).write_text(json.dumps(_finite_or_none(payload), indent=2) + "\n")
+        print(f"wrote {args.json}")
+    if args.video:
+        from .render import VideoWriter, render_frames
+
+        n = 0
+        with VideoWriter(args.video, fps=args.fps) as w:
+            for frame in render_frames(log, fps=args.fps, speed=args.speed, view="chart",
+                                       overlays_at=lambda t, eta: log.overlays_at(t), width=args.width,
+                                       height=args.height, inset="chase",
+                                       progress="rendering" if progress else None):
+                w.append(frame)
+                n += 1
+        print(f"wrote {args.video} ({n} frames at {args.fps:g} fps, {args.speed:g}x speed)")
+    return 0
+
+
 def _write_text(path, text: str) -> None:
     from .errors import InputError
 
@@ -364,6 +416,22 @@ def build_parser() -> argparse.ArgumentParser:
     grade.add_argument("--tests", metavar="FILE.py",
                        help="graded tests module to use instead of the lesson's (for writing and testing tests)")
     grade.set_defaults(func=_cmd_grade, parser=grade)
+
+    rn = sub.add_parser("run", help="run an encounter scenario (planner, COLREGs, LOS) and report the outcome")
+    rn.add_argument("scenario", nargs="?", metavar="SCENARIO", help="built-in name or a .toml/.json file")
+    rn.add_argument("--list", action="store_true", help="list the built-in scenarios")
+    rn.add_argument("--vessel", choices=("mujoco", "kinematic"), default="mujoco", help="vessel model (default mujoco)")
+    rn.add_argument("--seed", type=int, default=None, help="seed of the random TS motion (default: the scenario's)")
+    rn.add_argument("--T-max", dest="T_max", type=float, default=None, metavar="S", help="longest simulated time [s]")
+    rn.add_argument("--plot", metavar="FILE", help="write snapshots (PNG/PDF/SVG)")
+    rn.add_argument("--video", metavar="FILE", help="write a video (.mp4 or .gif)")
+    rn.add_argument("--json", metavar="FILE", help="write the outcome figures as JSON")
+    rn.add_argument("--fps", type=float, default=30.0, help="video frames per second (default 30)")
+    rn.add_argument("--speed", type=float, default=10.0, help="simulated seconds per video second (default 10)")
+    rn.add_argument("--width", type=int, default=640, help="video frame width [px]")
+    rn.add_argument("--height", type=int, default=480, help="video frame height [px]")
+    rn.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
+    rn.set_defaults(func=_cmd_run)
 
     crs = sub.add_parser("course", help="course machinery (student notebooks from the solutions)")
     crs_sub = crs.add_subparsers(dest="course_command", metavar="ACTION")

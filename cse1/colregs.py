@@ -331,9 +331,13 @@ class EncounterTracker:
 
     * In ``NONE``: the state becomes :func:`classify` of the current geometry.
     * In a rule: the rule is kept, whatever the bearings do ("regardless of any subsequent
-      changes in bearing", Rule 13; 4.2.5), until the TS is past and clear, i.e. the range is
-      opening (d_dot > 0) and larger than ``clear_range``, or the TS has left R_d
-      (d > ``detection_radius``). Then the state returns to ``NONE``, and the same update
+      changes in bearing", Rule 13; 4.2.5), until the TS is past and clear, or has left R_d
+      (d > ``detection_radius``). Past and clear: the ships have passed each other — one of
+      them has crossed the other's beam since the rule began (the TS bearing beta or the OS
+      bearing alpha changed between forward and abaft the beam: an overtaking OS is past
+      once it is forward of the TS's beam, a head-on TS once it is abaft the OS's beam) —
+      and the range is opening (d_dot > 0) and larger than ``clear_range``. The range alone
+      is not enough: it opens for a while whenever the OS turns away to give room. Then the state returns to ``NONE``, and the same update
       classifies afresh (so a TS already receding or out of range gives ``NONE``).
     * Released (past and clear, still inside R_d): a new rule needs a new risk of collision,
       a CPA ahead (tcpa > 0) closer than ``clear_range``. Without this, an OS turning back
@@ -358,6 +362,7 @@ class EncounterTracker:
         self.params = params
         self.state = Encounter.NONE
         self.released = False
+        self._beams = (True, True)
         self.last_geometry: Geometry | None = None
 
     def reset(self) -> None:
@@ -391,7 +396,9 @@ class EncounterTracker:
         if g.range > p.detection_radius:
             self.released = False
         if self.state is not Encounter.NONE:
-            past_and_clear = g.range_rate > 0.0 and g.range > p.clear_range
+            beams = (math.cos(g.beta) >= 0.0, math.cos(g.alpha) >= 0.0)
+            passed = beams[0] != self._beams[0] or beams[1] != self._beams[1]
+            past_and_clear = passed and g.range_rate > 0.0 and g.range > p.clear_range
             if past_and_clear or g.range > p.detection_radius:
                 self.state = Encounter.NONE
                 self.released = g.range <= p.detection_radius
@@ -400,6 +407,7 @@ class EncounterTracker:
             if self.released and new is not Encounter.NONE and not (0.0 < g.tcpa and g.dcpa < p.clear_range):
                 new = Encounter.NONE  # past and clear: only a new risk of collision re-engages
             self.state = new
+            self._beams = (math.cos(g.beta) >= 0.0, math.cos(g.alpha) >= 0.0)
         self.last_geometry = g
         return self.state
 
@@ -436,7 +444,9 @@ class RegionParams:
     side_extension : float, default 0.5  [-]
         HO: the blocked (starboard) side reaches ``c + max(side_extension * d, y_os + c)``
         from the TS (d the range, y_os the OS's lateral offset on that side, from (4.2.20)),
-        so that the rule-breaking side is also the long way round. OT: ``c + max(0, y_os + c)``.
+        so that the rule-breaking side is also the long way round. OT: ``c + max(d, y_os + c)``
+        (the region starts at the TS's stern, so a wide blocked side never covers an OS
+        coming up from astern).
     horizon : float, default 60.0  [s]
         Longest look-ahead t_ahead for the forward extension.
     stand_on_act_time : float, default 25.0  [s]
@@ -618,8 +628,8 @@ def avoidance_region(
         ======  ===================================  ==========================================
         HO      t_ahead = d / (U + U_ts) (meeting)   starboard: y_stbd = c + max(k d, y_o + c)
         GW      t_ahead = d / U, and l >= d + c       none (the OS must pass astern)
-        OTp     t_ahead = d / (U - U_ts)             starboard: y_stbd = c + max(0, y_o + c)
-        OTs     t_ahead = d / (U - U_ts)             port: y_port = -c - max(0, -y_o + c)
+        OTp     t_ahead = d / (U - U_ts)             starboard: y_stbd = c + max(d, y_o + c)
+        OTs     t_ahead = d / (U - U_ts)             port: y_port = -c - max(d, -y_o + c)
         ======  ===================================  ==========================================
 
         t_ahead is capped at ``horizon`` (and is the cap when U <= U_ts); k = ``side_extension``.
@@ -664,9 +674,9 @@ def avoidance_region(
     if rule is Encounter.HEAD_ON:
         y_stbd = c + max(k * d, y_o + c)
     elif rule is Encounter.OVERTAKING_PORT:
-        y_stbd = c + max(k * d, y_o + c)
+        y_stbd = c + max(d, y_o + c)
     elif rule is Encounter.OVERTAKING_STARBOARD:
-        y_port = -c - max(k * d, -y_o + c)
+        y_port = -c - max(d, -y_o + c)
     # overtaking: the OS comes from astern and passes alongside, so the region starts at the
     # TS's stern (its disk plus the core clearance), not a full clearance behind it
     aft = -(r_ts + params.core_clearance) if rule in (Encounter.OVERTAKING_PORT, Encounter.OVERTAKING_STARBOARD) else -c

@@ -22,18 +22,23 @@ Each update
    cells the OS is in are never blocked by a region, and if the OS is inside a region an
    escape corridor to free water, away from the TS and never through the TS core, is cut out
    (:func:`cse1.colregs.escape_corridor`).
-4. BINN: the obstacle input is the static cells plus the region cells; the landscape is
-   evolved for the time since the last update (quasi-static, 4.2.1) or solved to steady state.
+4. BINN: the obstacle input is the static cells plus the region cells; the network is run
+   to its steady state from its last state (quasi-static between updates, 4.2.1), or
+   evolved for the time since the last update (``binn_mode="evolve"``).
    The search sees the cells with z > 0 (4.2.6) and every input obstacle cell.
 5. Stand-on (Rule 17): a TS to which the OS is stand-on gets no region (keep course and
    speed); once the time to the CPA is below ``RegionParams.stand_on_act_time`` and the CPA
-   is close, the OS acts: it stops (DP, Rule 8(e)) until the TS's range opens.
+   is close, the OS acts: it stops (DP, Rule 8(e)) until the TS's range is opening and
+   larger than twice the TS disk with the HO clearance (so that the TS disk no longer
+   stands in the way of the replanned route).
 6. Replan when (a) there is no plan, (b) the first forwarded WP is reached (acceptance circle
    (5.4.3) or passed along its segment), (c) the rest of the plan now crosses a blocked cell,
-   (d) the set of active rules changed (a TS detected, a rule released: "the path is
-   completely replanned", 6.4.2), or (e) ``replan_interval`` has passed. Not (only) when a
+   (d) a rule with a region began or ended (a TS detected, a rule released: "the path is
+   completely replanned", 6.4.2; a stand-on rule changes nothing: keep course), or (e)
+   ``replan_interval`` has passed. Not (only) when a
    WP is reached, as the thesis recommends.
-7. No path: DP mode. While in DP, a TS whose CPA with the stopped OS is closer than its disk
+7. No path: DP mode — except inside a region, where the OS never holds position (the
+   thesis' hazard) but evades as below. While in DP, a TS whose CPA with the stopped OS is closer than its disk
    plus ``evade_distance`` within ``stand_on_act_time`` makes the OS evade (mode
    ``"evade"``): it moves at right angles away from the TS's track (a minimum-risk
    manoeuvre; DNV GL's MRC, thesis ch. 7 further work).
@@ -84,6 +89,11 @@ _RULES_WITH_REGION = (
 )
 
 
+def _with_region(rules) -> tuple:
+    """The rules that shape the map (stand-on and none do not: keep course and speed)."""
+    return tuple(r if r in _RULES_WITH_REGION else Encounter.NONE for r in rules)
+
+
 @dataclass(frozen=True)
 class PlannerParams:
     """Parameters of the receding-horizon planner.
@@ -103,9 +113,11 @@ class PlannerParams:
         Replan when the first forwarded WP is reached (the thesis' loop).
     replan_interval : float or None, default None  [s]
         Replan at least this often (None: only on the triggers in the module docstring).
-    binn_mode : {"evolve", "steady"}
-        Evolve (4.1.1) for the time between updates (quasi-static, warm-started) or solve for
-        the steady state each update.
+    binn_mode : {"steady", "evolve"}
+        "steady" (the thesis, 4.2.1): at each update the network is iterated from its last
+        state to the steady state (quasi-static between updates; with the default mu = 1 the
+        steady state is unique, so the warm start changes only the cost). "evolve": (4.1.1)
+        is integrated for the time between updates only, so the map lags a moving TS.
     fallback : bool, default True
         When the search fails, try the other primitive set, then the straight line to the
         target if it is free. (Fixed-length straight primitives often cannot reach a target
@@ -135,7 +147,7 @@ class PlannerParams:
     forward: int = 1
     replan_on_waypoint: bool = True
     replan_interval: float | None = None
-    binn_mode: str = "evolve"
+    binn_mode: str = "steady"
     fallback: bool = True
     direct_range: float = 6.0
     keep_margin: float = 1.0
@@ -405,7 +417,7 @@ class RecedingHorizonPlanner:
                 continue
             rules.append(self._trackers[k].update(pose, v_os, (ts.x, ts.y, ts.psi), v))
             geos.append(self._trackers[k].last_geometry)
-            if rules[-1] is not Encounter.STAND_ON:
+            if geos[-1].range > P.colregs.detection_radius:
                 self._acting[k] = False
         rules_t = tuple(rules)
 
@@ -420,8 +432,10 @@ class RecedingHorizonPlanner:
             if d_ts > P.colregs.detection_radius:
                 continue
             core |= disk_cells((ts.x, ts.y), ts.radius + P.regions.core_clearance, shape, self.cell)
-            # 4.2.4: every detected TS is a disk obstacle (cells whose centre is within its
-            # radius plus the HO clearance), whatever the rule
+            if rule is Encounter.STAND_ON:
+                continue  # keep course and speed (Rule 17): the stand-on logic below decides
+            # 4.2.4: every other detected TS is a disk obstacle (cells whose centre is within
+            # its radius plus the HO clearance)
             disk = np.hypot(centres[..., 0] - ts.x, centres[..., 1] - ts.y) <= ts.radius + P.regions.clearance_head_on
             raw |= disk
             region_owner.append((disk, ts))
@@ -452,10 +466,13 @@ class RecedingHorizonPlanner:
         if goal_blocked:
             z = self.binn.landscape if self.binn.landscape is not None else np.zeros(shape)
         elif P.binn_mode == "steady" or self._t_last is None:
-            z = self.binn.steady_state(occ_input, self.goal_cell)
+            z = self.binn.steady_state(occ_input, self.goal_cell, warm_start=self._t_last is not None)
         else:
             z = self.binn.evolve(occ_input, self.goal_cell, max(t - self._t_last, 0.0))
-        occ = occ_input | (z > 0)
+        # the search sees z > 0 (4.2.6) too, except where the trap fix cut cells free: a
+        # neuron that was an obstacle a moment ago still has activity > 0 while it decays
+        cut = own | (raw & ~blocked)
+        occ = occ_input | ((z > 0) & ~cut)
         self._t_last = t
 
         def out(mode, reason, replanned=False, plan_time=0.0, expanded=0, heading=None, trapped=False):
@@ -481,8 +498,9 @@ class RecedingHorizonPlanner:
                 limit = ships[k].radius + P.os_radius + P.regions.clearance_head_on
                 if 0.0 < g.tcpa < P.regions.stand_on_act_time and g.dcpa < limit:
                     self._acting[k] = True
-            if self._acting[k] and g is not None and g.range_rate > 0.0:
-                self._acting[k] = False  # the TS has passed: resume
+            if (self._acting[k] and g is not None and g.range_rate > 0.0
+                    and g.range > 2 * (ships[k].radius + P.regions.clearance_head_on)):
+                self._acting[k] = False  # the TS has passed and is clear of its disk: resume
         acting = [k for k, a in enumerate(self._acting) if a]
 
         # threats to a stopped OS (for DP): CPA of each TS with the OS standing still
@@ -506,6 +524,12 @@ class RecedingHorizonPlanner:
             return float(wrap_angle(ts.psi + side * math.pi / 2))
 
         def hold_or_evade(reason: str, trapped: bool = False) -> PlannerOutput:
+            if inside and P.regions.escape:
+                # never hold position inside a region (the thesis' hazard, Fig. 6.4.10):
+                # the minimum-risk manoeuvre is to get out of the TS's way
+                owners = [ts for cells, ts in region_owner if np.any(cells & own)]
+                ts = min(owners, key=lambda s: math.hypot(s.x - p[0], s.y - p[1]))
+                return out("evade", reason + "; inside a region: leaving it", heading=evade_heading(ts))
             ts = threat()
             if ts is not None:
                 return out("evade", reason + "; evading a TS", heading=evade_heading(ts), trapped=trapped)
@@ -525,7 +549,7 @@ class RecedingHorizonPlanner:
         reason = None
         if len(self._path) == 0 or self._mode != "path":
             reason = "no plan"
-        elif set(rules_t) != set(self._rules_at_plan) or rules_t != self._rules_at_plan:
+        elif _with_region(rules_t) != _with_region(self._rules_at_plan):
             reason = "rules changed"
         elif P.replan_on_waypoint and self._reached(p):
             reason = "waypoint reached"

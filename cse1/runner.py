@@ -174,6 +174,51 @@ class RunLog:
             avoidance_regions=tuple(r.corners() for r in pl.regions) if pl is not None else (),
         )
 
+    def relative(self, m: int) -> np.ndarray:
+        """OS position in the frame {t} of TS ``m`` at every sample, (n, 2) [m].
+
+        x_t along the TS heading, y_t to its starboard: x_t < 0 is astern of the TS, y_t < 0
+        on its port side.
+        """
+        if not 0 <= m < self.ts.shape[1]:
+            raise ParameterError(f"m must be a TS index in [0, {self.ts.shape[1]}), got {m!r}")
+        d = self.eta[:, :2] - self.ts[:, m, :2]
+        c, s = np.cos(self.ts[:, m, 2]), np.sin(self.ts[:, m, 2])
+        return np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
+
+    def closest_approach(self, m: int) -> dict:
+        """The closest approach to TS ``m``: time, distance, and on which sides the ships passed.
+
+        Returns a dict with ``t`` [s], ``distance`` [m], ``ts_side`` ("port"/"starboard": the
+        side of the TS the OS is on), ``os_side`` (the side of the OS the TS is on, from the
+        relative bearing beta of the TS at that instant).
+        """
+        rel = self.relative(m)
+        dist = np.hypot(rel[:, 0], rel[:, 1])
+        k = int(np.argmin(dist))
+        d = self.ts[k, m, :2] - self.eta[k, :2]
+        beta = float(wrap_angle(math.atan2(d[1], d[0]) - self.eta[k, 2]))
+        return {
+            "t": float(self.t[k]),
+            "distance": float(dist[k]),
+            "ts_side": "port" if rel[k, 1] < 0 else "starboard",
+            "os_side": "port" if beta < 0 else "starboard",
+            "beta": beta,
+        }
+
+    def track_crossings(self, m: int) -> list[tuple[float, float]]:
+        """Where the OS crossed the track line of TS ``m``: (t [s], x_t [m]) at each crossing.
+
+        The track line is the TS's own x_t axis (its course through its position); x_t < 0
+        means the OS crossed astern of the TS (Rule 15 for a give-way OS), > 0 ahead of it.
+        Only crossings within the detection radius count.
+        """
+        rel = self.relative(m)
+        near = np.hypot(rel[:, 0], rel[:, 1]) <= self.scenario.detection_radius
+        sign = np.sign(rel[:, 1])
+        idx = np.flatnonzero((sign[1:] * sign[:-1] < 0) & near[1:])
+        return [(float(self.t[i + 1]), float(rel[i + 1, 0])) for i in idx]
+
     def rule_changes(self) -> list[tuple[float, int, str]]:
         """(t, TS index, new rule) each time a TS's active rule changes."""
         out = []
