@@ -4,7 +4,8 @@ Commands
 --------
 demo
     Turning circle and zig-zag on the MuJoCo physics: prints their characteristic figures,
-    writes ``DIR/demo_manoeuvres.png`` (NE plots), ``DIR/demo_figures.json``, and, rendered
+    writes ``DIR/demo_manoeuvres.png`` (NE plots), ``DIR/demo_figures.json``, runs the thesis'
+    head-on encounter (6.4.2) and writes ``DIR/demo_encounter.png`` (snapshots), and, rendered
     offscreen by MuJoCo, ``DIR/demo.mp4`` (both trials, chart view with a chase inset) and
     ``DIR/demo.png`` (a still of the turning circle).
 video WHAT --out FILE
@@ -185,6 +186,18 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     js = out / "demo_figures.json"
     js.write_text(json.dumps(_finite_or_none(figures), indent=2) + "\n")
     written = [png, js]
+    # an encounter of 6.4.2 on the same physics: planner, COLREGs region, LOS
+    from .runner import run as run_scenario
+
+    enc = run_scenario("head_on", vessel="mujoco", T_max=120.0 if args.quick else None, progress=progress)
+    print(enc.summary())
+    fig = enc.plot()
+    enc_png = out / "demo_encounter.png"
+    fig.savefig(enc_png, dpi=110)
+    plt.close(fig)
+    figures["encounter_head_on"] = enc.outcome.as_dict()
+    js.write_text(json.dumps(_finite_or_none(figures), indent=2) + "\n")
+    written.append(enc_png)
     if not args.no_video:
         mp4, still = out / "demo.mp4", out / "demo.png"
         q = args.quick

@@ -353,6 +353,10 @@ def test_demo_quick_writes_json_and_png(tmp_path, capsys):
         assert math.isfinite(zz[key]) and zz[key] > 0
     assert f"advance {tc['advance_m']:.3f} m" in out
     assert str(png) in out and str(js) in out
+    # the head-on encounter of 6.4.2 (quick: its first 120 s)
+    enc = tmp_path / "demo_encounter.png"
+    assert str(enc) in out and enc.stat().st_size > 20_000
+    assert data["encounter_head_on"]["collisions"] == [] and min(data["encounter_head_on"]["min_distance"]) > 2.21
     # the rendered video and still (offscreen MuJoCo)
     from cse1.render import video_frame_count
 

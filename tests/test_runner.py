@@ -189,3 +189,16 @@ def test_cli_run_writes_outcome_and_plot(tmp_path, capsys):
     assert "no_such_scenario" in capsys.readouterr().err
     assert cli.main(["run", "--list"]) == 0
     assert "head_on" in capsys.readouterr().out
+
+
+def test_the_thesis_trap_of_fig_6_4_10_is_fixed():
+    """random_head_on, seed 5: the random-walk TS swings its region over the OS.
+
+    With the thesis' behaviour (no trap fix) the OS ends up holding position inside the
+    region (trapped); with cse1's fix it leaves the region and is never trapped.
+    """
+    thesis = _run("random_head_on", "kinematic", 5, escape=False).outcome
+    fixed = _run("random_head_on", "kinematic", 5).outcome
+    assert thesis.trapped and thesis.dp_time > 0 and thesis.inside_region_time > 0
+    assert fixed.reached and not fixed.trapped and fixed.collisions == ()
+    assert fixed.inside_region_time < thesis.inside_region_time
