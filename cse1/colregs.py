@@ -439,14 +439,19 @@ class RegionParams:
         Rule 14. 6.4.2: "a safe distance of at least 2 times its ship length".
     clearance_give_way : float, default 5 L = 5.525  [m]
         Rule 15. 6.4.2: "a margin of 5 times the OS length".
-    clearance_overtaking : float, default 2 L  [m]
-        Rule 13 (not stated in the thesis; as HO).
+    clearance_overtaking : float, default L = 1.105  [m]
+        Rule 13 (not stated in the thesis; its OT_p passes "by a relatively small margin").
     side_extension : float, default 0.5  [-]
         HO: the blocked (starboard) side reaches ``c + max(side_extension * d, y_os + c)``
         from the TS (d the range, y_os the OS's lateral offset on that side, from (4.2.20)),
         so that the rule-breaking side is also the long way round. OT: ``c + max(d, y_os + c)``
         (the region starts at the TS's stern, so a wide blocked side never covers an OS
         coming up from astern).
+    head_on_port_margin : float, default L = 1.105  [m]
+        HO: the port side of the region (the side the OS passes on) is widened by this, so
+        that the OS's alteration to starboard is "large enough to be readily apparent" (Rule
+        8(b)): with the 2 L clearance alone an OS already 3 m off the TS's track kept its
+        course and passed port to port without turning.
     horizon : float, default 60.0  [s]
         Longest look-ahead t_ahead for the forward extension.
     stand_on_act_time : float, default 25.0  [s]
@@ -471,6 +476,7 @@ class RegionParams:
     clearance_give_way: float = 5 * HULL_LENGTH
     clearance_overtaking: float = HULL_LENGTH
     side_extension: float = 0.5
+    head_on_port_margin: float = HULL_LENGTH
     horizon: float = 60.0
     stand_on_act_time: float = 25.0
     core_clearance: float = HULL_LENGTH / 2
@@ -480,6 +486,8 @@ class RegionParams:
     def __post_init__(self) -> None:
         for name in ("clearance_head_on", "clearance_give_way", "clearance_overtaking", "core_clearance"):
             object.__setattr__(self, name, checks.non_negative(getattr(self, name), f"RegionParams.{name}", "m"))
+        object.__setattr__(self, "head_on_port_margin",
+                           checks.non_negative(self.head_on_port_margin, "RegionParams.head_on_port_margin", "m"))
         object.__setattr__(self, "side_extension",
                            checks.non_negative(self.side_extension, "RegionParams.side_extension", "-"))
         object.__setattr__(self, "horizon", checks.non_negative(self.horizon, "RegionParams.horizon", "s"))
@@ -534,7 +542,8 @@ class AvoidanceRegion:
         return np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
 
     def corners(self) -> np.ndarray:
-        """The four corners in {n}, (4, 2) [m], counter-clockwise seen North-up/East-right."""
+        """The four corners in {n}, (4, 2) [m]: aft-port, fore-port, fore-starboard, aft-starboard
+        (clockwise on a North-up, East-right chart)."""
         x0, y0, psi = self.ts_pose
         c, s = math.cos(psi), math.sin(psi)
         loc = np.array([[self.x_aft, self.y_port], [self.x_fore, self.y_port],
@@ -565,7 +574,11 @@ class AvoidanceRegion:
 
 
 def rectangle_cells(corners, shape: tuple[int, int], cell: tuple[float, float]) -> np.ndarray:
-    """Cells of an (nx, ny) grid whose area overlaps the convex quadrilateral ``corners`` (4, 2).
+    """Cells of an (nx, ny) grid whose area overlaps the rectangle ``corners`` (4, 2), in order.
+
+    Only rectangles: the test uses the directions of the first two edges as the separating
+    axes, which covers a general quadrilateral only when opposite edges are parallel and
+    adjacent ones perpendicular.
 
     Separating axis test, vectorised over all cells: the rectangle and a cell are disjoint iff
     their projections are disjoint on one of the four axes (x, y and the rectangle's two edge
@@ -626,7 +639,8 @@ def avoidance_region(
         ======  ===================================  ==========================================
         rule    forward extension l = U_ts t_ahead   blocked side
         ======  ===================================  ==========================================
-        HO      t_ahead = d / (U + U_ts) (meeting)   starboard: y_stbd = c + max(k d, y_o + c)
+        HO      t_ahead = d / (U + U_ts) (meeting)   starboard: y_stbd = c + max(k d, y_o + c);
+                                                     port: y_port = -c - head_on_port_margin
         GW      t_ahead = d / U, and l >= d + c       none (the OS must pass astern)
         OTp     t_ahead = d / (U - U_ts)             starboard: y_stbd = c + max(d, y_o + c)
         OTs     t_ahead = d / (U - U_ts)             port: y_port = -c - max(d, -y_o + c)
@@ -673,6 +687,7 @@ def avoidance_region(
     k = params.side_extension
     if rule is Encounter.HEAD_ON:
         y_stbd = c + max(k * d, y_o + c)
+        y_port = -c - params.head_on_port_margin
     elif rule is Encounter.OVERTAKING_PORT:
         y_stbd = c + max(d, y_o + c)
     elif rule is Encounter.OVERTAKING_STARBOARD:
@@ -742,6 +757,8 @@ def escape_corridor(
         key = (int(i), int(j))
         parent[key] = None
         frontier.append(key)
+    # start cells farthest from the TS first (the OS on a cell edge is in two or four cells)
+    frontier.sort(key=lambda ab: -((centres_x[ab[0]] - ax) ** 2 + (centres_y[ab[1]] - ay) ** 2))
     if not frontier:
         return None
     # a start cell that is already free: nothing to cut

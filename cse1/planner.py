@@ -17,7 +17,8 @@ Each update
 1. Goal: within the radius of acceptance r of the target -> mode ``"done"``.
 2. Rules: one :class:`cse1.colregs.EncounterTracker` per TS (held until past and clear).
 3. Regions: every TS in R_d is a disk obstacle (4.2.4; the cells whose centre is within its
-   radius plus ``RegionParams.clearance_head_on``), and a TS with a HO/GW/OT rule gets its
+   radius plus ``RegionParams.clearance_head_on``) unless the OS stands on (5), and a TS
+   with a HO/GW/OT rule gets its
    :func:`cse1.colregs.avoidance_region`, rasterised onto the grid. Trap fix (``RegionParams.escape``): the
    cells the OS is in are never blocked by a region, and if the OS is inside a region an
    escape corridor to free water, away from the TS and never through the TS core, is cut out
@@ -39,7 +40,7 @@ Each update
    WP is reached, as the thesis recommends.
 7. No path: DP mode — except inside a region, where the OS never holds position (the
    thesis' hazard) but evades as below. While in DP, a TS whose CPA with the stopped OS is closer than its disk
-   plus ``evade_distance`` within ``stand_on_act_time`` makes the OS evade (mode
+   plus ``evade_distance`` within ``threat_horizon`` makes the OS evade (mode
    ``"evade"``): it moves at right angles away from the TS's track (a minimum-risk
    manoeuvre; DNV GL's MRC, thesis ch. 7 further work).
 
@@ -70,7 +71,7 @@ from .colregs import (
     geometry,
     point_cells,
 )
-from .errors import InputError, ParameterError, ShapeError
+from .errors import InputError, NonFiniteError, ParameterError, ShapeError
 from .frames import wrap_angle
 from .hybrid_astar import HybridAStarParams, plan, primitive_collides
 from .overlays import TargetShip
@@ -128,10 +129,16 @@ class PlannerParams:
         they overshoot). 0 disables it.
     keep_margin : float, default 1.0  [m]
         Hysteresis of the receding horizon: when a WP is reached and the rest of the current
-        plan is still free, a new plan replaces it only if it is shorter than the rest plus
-        this margin (replanning from a slightly different pose must not flip the route).
-    evade_distance : float, default L = 1.105  [m]
-        Margin added to the two disks for the DP threat test (module docstring, 7).
+        plan is still free, a new plan replaces it only if it is shorter than the rest by more
+        than this margin (replanning from a slightly different pose must not flip the route;
+        a blocked plan or a change of rules always replans).
+    evade_distance : float, default 2 L = 2.21  [m]
+        Margin added to the two disks for the DP threat test (module docstring, 7): a stopped
+        OS evades a TS whose CPA with it would be closer than the two radii plus this.
+    threat_horizon : float, default 60.0  [s]
+        How far ahead the DP threat test looks (time to that CPA). Long, because a stopped
+        OS needs time to turn and gather way: with 25 s a slow TS (0.1 m/s) crossing onto a
+        stopped OS was evaded only 2.6 m away, too late.
     os_radius : float, default L / 2  [m]
         Radius of the OS disk (collisions, threat test).
     binn, colregs, regions, astar
@@ -151,7 +158,8 @@ class PlannerParams:
     fallback: bool = True
     direct_range: float = 6.0
     keep_margin: float = 1.0
-    evade_distance: float = LENGTH
+    evade_distance: float = 2 * LENGTH
+    threat_horizon: float = 60.0
     os_radius: float = LENGTH / 2
     binn: BINNParams = field(default_factory=BINNParams)
     colregs: ColregsParams = field(default_factory=ColregsParams)
@@ -182,6 +190,8 @@ class PlannerParams:
                            checks.non_negative(self.keep_margin, "PlannerParams.keep_margin", "m"))
         object.__setattr__(self, "evade_distance",
                            checks.non_negative(self.evade_distance, "PlannerParams.evade_distance", "m"))
+        object.__setattr__(self, "threat_horizon",
+                           checks.positive(self.threat_horizon, "PlannerParams.threat_horizon", "s"))
         object.__setattr__(self, "os_radius", checks.positive(self.os_radius, "PlannerParams.os_radius", "m"))
         for name, cls in (("binn", BINNParams), ("colregs", ColregsParams), ("regions", RegionParams)):
             if not isinstance(getattr(self, name), cls):
@@ -246,6 +256,7 @@ class PlannerOutput:
     blocked: np.ndarray
     activity: np.ndarray
     inside_region: bool
+    no_way_out: bool
     trapped: bool
     heading: float | None
     plan_time: float
@@ -260,7 +271,7 @@ def _pose(value, name: str) -> np.ndarray:
     if a.shape != (3,):
         raise ShapeError(f"{name} must have shape (3,) = (x, y, psi), got {a.shape}")
     if not np.all(np.isfinite(a)):
-        raise InputError(f"{name} must be finite, got {value!r}")
+        raise NonFiniteError(f"{name} must be finite, got {value!r}")
     return a
 
 
@@ -305,8 +316,10 @@ class RecedingHorizonPlanner:
             raise ShapeError(f"cell must be (dX, dY) [m], got {cell!r}") from None
         self.cell = (checks.positive(dX, "cell[0]", "m"), checks.positive(dY, "cell[1]", "m"))
         g = np.asarray(goal, dtype=float)
-        if g.shape != (2,) or not np.all(np.isfinite(g)):
-            raise ShapeError(f"goal must be a finite point (x, y) [m], got {goal!r}")
+        if g.shape != (2,):
+            raise ShapeError(f"goal must be a point (x, y) [m], got {goal!r}")
+        if not np.all(np.isfinite(g)):
+            raise NonFiniteError(f"goal must be finite, got {goal!r}")
         nx, ny = obs.shape
         self.extent = (nx * self.cell[0], ny * self.cell[1])
         if not (0 <= g[0] <= self.extent[0] and 0 <= g[1] <= self.extent[1]):
@@ -392,15 +405,19 @@ class RecedingHorizonPlanner:
             raise ParameterError(f"t must not decrease: got {t!r} s after {self._t_last!r} s")
         pose = _pose(os_pose, "os_pose")
         v_os = np.asarray(os_velocity, dtype=float).reshape(-1)
-        if v_os.shape != (2,) or not np.all(np.isfinite(v_os)):
-            raise ShapeError(f"os_velocity must be a finite (x_dot, y_dot) [m/s], got {os_velocity!r}")
+        if v_os.shape != (2,):
+            raise ShapeError(f"os_velocity must be (x_dot, y_dot) [m/s], got {os_velocity!r}")
+        if not np.all(np.isfinite(v_os)):
+            raise NonFiniteError(f"os_velocity must be finite, got {os_velocity!r}")
         ships = tuple(ships)
         for k, s in enumerate(ships):
             if not isinstance(s, TargetShip):
                 raise ParameterError(f"ships[{k}] must be a cse1.overlays.TargetShip, got {type(s).__name__}")
         vel = np.asarray(ship_velocities, dtype=float).reshape(-1, 2) if len(ships) else np.zeros((0, 2))
-        if vel.shape != (len(ships), 2) or not np.all(np.isfinite(vel)):
-            raise ShapeError(f"ship_velocities must be finite with shape ({len(ships)}, 2), got {np.shape(ship_velocities)}")
+        if vel.shape != (len(ships), 2):
+            raise ShapeError(f"ship_velocities must have shape ({len(ships)}, 2), got {np.shape(ship_velocities)}")
+        if not np.all(np.isfinite(vel)):
+            raise NonFiniteError(f"ship_velocities must be finite, got {vel.tolist()!r}")
         if not self._trackers or len(self._trackers) != len(ships):
             self._trackers = [EncounterTracker(P.colregs) for _ in ships]
             self._acting = [False] * len(ships)
@@ -475,12 +492,13 @@ class RecedingHorizonPlanner:
         occ = occ_input | ((z > 0) & ~cut)
         self._t_last = t
 
-        def out(mode, reason, replanned=False, plan_time=0.0, expanded=0, heading=None, trapped=False):
+        def out(mode, reason, replanned=False, plan_time=0.0, expanded=0, heading=None, no_way_out=False):
             wps = self._path[self._k:self._k + P.forward] if mode == "path" else np.zeros((0, 2))
             res = PlannerOutput(
                 t=t, mode=mode, waypoints=wps.copy(), path=self._path.copy(), origin=self._origin.copy(),
                 replanned=replanned, reason=reason, rules=rules_t, regions=tuple(regions),
-                blocked=occ, activity=z, inside_region=inside, trapped=trapped, heading=heading,
+                blocked=occ, activity=z, inside_region=inside, no_way_out=no_way_out,
+                trapped=no_way_out and mode == "dp", heading=heading,
                 plan_time=plan_time, expanded=expanded,
             )
             self._mode = mode
@@ -505,37 +523,54 @@ class RecedingHorizonPlanner:
 
         # threats to a stopped OS (for DP): CPA of each TS with the OS standing still
         def threat() -> TargetShip | None:
+            # every TS in R_d (a released rule does not make a TS harmless); a wider margin
+            # while already evading, so the OS does not stop and start on the TS's track
+            margin = P.evade_distance + (LENGTH if self._mode == "evade" else 0.0)
             worst, worst_d = None, math.inf
-            for ts, v, rule in zip(ships, vel, rules_t):
-                if rule is Encounter.NONE:
+            for ts, v in zip(ships, vel):
+                if math.hypot(ts.x - p[0], ts.y - p[1]) > P.colregs.detection_radius:
                     continue
                 g = geometry(pose, (0.0, 0.0), (ts.x, ts.y, ts.psi), v)
-                lim = ts.radius + P.os_radius + P.evade_distance
-                if 0.0 < g.tcpa < P.regions.stand_on_act_time and g.dcpa < lim and g.dcpa < worst_d:
+                lim = ts.radius + P.os_radius + margin
+                if 0.0 < g.tcpa < P.threat_horizon and g.dcpa < lim and g.dcpa < worst_d:
                     worst, worst_d = ts, g.dcpa
                 elif g.range < lim and g.range_rate < 0.0 and g.range < worst_d:
                     worst, worst_d = ts, g.range
             return worst
 
         def evade_heading(ts: TargetShip) -> float:
+            """At right angles to the TS's course, away from its track; else straight away from
+            the TS; the first of these whose next 3 m are clear of static obstacles and inside
+            the map (else the first)."""
             c, s = math.cos(ts.psi), math.sin(ts.psi)
             y_o = -s * (p[0] - ts.x) + c * (p[1] - ts.y)  # OS offset to the TS's starboard
             side = 1.0 if y_o >= 0.0 else -1.0
-            return float(wrap_angle(ts.psi + side * math.pi / 2))
+            away = math.atan2(p[1] - ts.y, p[0] - ts.x)
+            cands = [ts.psi + side * math.pi / 2, away, ts.psi - side * math.pi / 2]
+            for h in cands:
+                if self._inside_map(p) and not primitive_collides(self.obstacles, self.cell, float(p[0]), float(p[1]),
+                                                                  h, 0.0, 3.0, P.astar.contact_tol):
+                    return float(wrap_angle(h))
+            return float(wrap_angle(cands[0]))
 
-        def hold_or_evade(reason: str, trapped: bool = False) -> PlannerOutput:
-            if inside and P.regions.escape:
+        def hold_or_evade(reason: str, no_way_out: bool = False) -> PlannerOutput:
+            if not P.regions.escape:  # the thesis: DP whenever no path exists
+                if self._mode not in ("dp",) or self._hold_heading is None:
+                    self._hold_heading = float(pose[2])
+                return out("dp", reason, heading=self._hold_heading, no_way_out=no_way_out)
+            if inside:
                 # never hold position inside a region (the thesis' hazard, Fig. 6.4.10):
                 # the minimum-risk manoeuvre is to get out of the TS's way
                 owners = [ts for cells, ts in region_owner if np.any(cells & own)]
                 ts = min(owners, key=lambda s: math.hypot(s.x - p[0], s.y - p[1]))
-                return out("evade", reason + "; inside a region: leaving it", heading=evade_heading(ts))
+                return out("evade", reason + "; inside a region: leaving it", heading=evade_heading(ts),
+                           no_way_out=no_way_out)
             ts = threat()
             if ts is not None:
-                return out("evade", reason + "; evading a TS", heading=evade_heading(ts), trapped=trapped)
+                return out("evade", reason + "; evading a TS", heading=evade_heading(ts), no_way_out=no_way_out)
             if self._mode not in ("dp",) or self._hold_heading is None:
                 self._hold_heading = float(pose[2])
-            return out("dp", reason, heading=self._hold_heading, trapped=trapped)
+            return out("dp", reason, heading=self._hold_heading, no_way_out=no_way_out)
 
         if acting:
             self._path = np.zeros((0, 2))
@@ -543,7 +578,7 @@ class RecedingHorizonPlanner:
 
         if escape_failed:
             self._path = np.zeros((0, 2))
-            return hold_or_evade("inside an avoidance region with no way out", trapped=True)
+            return hold_or_evade("inside an avoidance region with no way out", no_way_out=True)
 
         # 6. replan? ------------------------------------------------------------------------
         reason = None
@@ -578,7 +613,7 @@ class RecedingHorizonPlanner:
         start_hit = bool(np.any(occ & point_cells(p, shape, self.cell)))
         if start_hit:
             self._path = np.zeros((0, 2))
-            return hold_or_evade("the OS is in a blocked cell (no escape)", trapped=inside)
+            return hold_or_evade("the OS is in a blocked cell (no escape)", no_way_out=inside)
         t0 = _time.perf_counter()
         start = (float(p[0]), float(p[1]), float(pose[2]))
 
@@ -603,7 +638,7 @@ class RecedingHorizonPlanner:
                         break
             except InputError as exc:  # e.g. the start touching a blocked cell
                 self._path = np.zeros((0, 2))
-                return hold_or_evade(f"no path: {exc}", trapped=inside)
+                return hold_or_evade(f"no path: {exc}", no_way_out=inside)
             direct = not res.found and P.fallback and line_free()
         dt_plan = _time.perf_counter() - t0
         self.replans += 1
@@ -615,7 +650,7 @@ class RecedingHorizonPlanner:
                        plan_time=dt_plan, expanded=expanded)
         if not res.found:
             self._path = np.zeros((0, 2))
-            o = hold_or_evade(f"no path ({res.reason})", trapped=inside)
+            o = hold_or_evade(f"no path ({res.reason})", no_way_out=inside)
             return replace(o, replanned=True, plan_time=dt_plan, expanded=expanded)
         if res.primitives_kind != P.primitives:
             reason += f" ({res.primitives_kind} primitives)"
@@ -624,9 +659,9 @@ class RecedingHorizonPlanner:
             if not self._remaining_blocked_from(rest, occ):
                 rest_len = float(np.sum(np.hypot(*np.diff(rest, axis=0).T)))
                 new_len = float(np.sum(np.hypot(*np.diff(np.vstack([p[None, :], res.waypoints[1:]]), axis=0).T)))
-                if new_len > rest_len + P.keep_margin:
+                if new_len > rest_len - P.keep_margin:
                     self._k += 1
-                    return out("path", "waypoint reached (current plan kept: the new one is longer)",
+                    return out("path", "waypoint reached (current plan kept: the new one is not shorter by keep_margin)",
                                replanned=True, plan_time=dt_plan, expanded=expanded)
         self._path = np.asarray(res.waypoints[1:], dtype=float)
         self._origin = p.copy()

@@ -70,7 +70,11 @@ class RunOutcome:
     inside_region_time : float  [s]
         Time the OS spent inside an avoidance region (before the trap fix).
     trapped : bool
-        The planner found the OS inside a region with no way out at some update (Fig. 6.4.10).
+        The OS held position (DP) inside a region with no way out at some update: the thesis'
+        failure (Fig. 6.4.10). The trap fix evades instead, so with it this stays False.
+    no_way_out : int
+        Planner updates at which the OS was inside a region (or TS disk) with no path out
+        (situations the trap fix had to resolve by evading).
     wall_time : float  [s]
         Elapsed wall time of the run.
     """
@@ -89,6 +93,7 @@ class RunOutcome:
     evade_time: float
     inside_region_time: float
     trapped: bool
+    no_way_out: int
     wall_time: float
 
     def as_dict(self) -> dict:
@@ -246,8 +251,9 @@ class RunLog:
                 + ("; COLLISION" if m in o.collisions else "")
             )
         clear = "inf" if math.isinf(o.min_obstacle_clearance) else f"{o.min_obstacle_clearance:.2f} m"
-        lines.append(f"  obstacle clearance {clear}; inside a region {o.inside_region_time:.1f} s; "
-                     f"trapped: {'yes' if o.trapped else 'no'}; wall time {o.wall_time:.1f} s")
+        lines.append(f"  obstacle clearance {clear}; inside a region {o.inside_region_time:.1f} s "
+                     f"(no way out at {o.no_way_out} updates); trapped: {'yes' if o.trapped else 'no'}; "
+                     f"wall time {o.wall_time:.1f} s")
         return "\n".join(lines)
 
     def snapshot_times(self, n: int = 3) -> list[float]:
@@ -524,6 +530,7 @@ def run(
         evade_time=float(dt_mode[MODE == "evade"].sum()),
         inside_region_time=float(dt_mode[inside].sum()),
         trapped=any(p.trapped for p in plans),
+        no_way_out=sum(p.no_way_out for p in plans),
         wall_time=_time.perf_counter() - wall0,
     )
     return RunLog(scenario=scenario, vessel=vessel, t=T, eta=ETA, nu=NU, psi_d=PSI_D, u_d=U_D, mode=MODE,

@@ -61,7 +61,7 @@ def test_thesis_encounter_is_safe_and_reaches_the_target(name, vessel):
         assert rule in set(log.rules[:, m]), f"{rule} never active for TS {m}: {sorted(set(log.rules[:, m]))}"
     # the path the OS sailed is sane: about the straight-line distance, not a loop
     straight = math.hypot(sc.goal[0] - sc.start[0], sc.goal[1] - sc.start[1])
-    assert straight <= o.path_length < 1.35 * straight, log.summary()
+    assert straight <= o.path_length < 1.5 * straight, log.summary()
 
 
 def _first(log, rule: str, m: int = 0) -> int:
@@ -106,7 +106,7 @@ def test_stand_on_keeps_course_then_acts(vessel):
     log = _run("stand_on", vessel)
     free = _run_without_ships("stand_on", vessel)
     k_so = _first(log, "SO")
-    dp = np.flatnonzero(log.mode == "dp")
+    dp = np.flatnonzero((log.mode == "dp") | (log.mode == "evade"))
     assert dp.size, "the stand-on OS never acted although the TS kept its course"
     k_act = int(dp[0])
     assert k_act > k_so + int(10 / log.scenario.h), "acted at once instead of standing on"
@@ -116,8 +116,14 @@ def test_stand_on_keeps_course_then_acts(vessel):
     # it acts only when the TS can no longer avoid the collision alone: close and closing
     rel = log.ts[k_act, 0, :2] - log.eta[k_act, :2]
     assert math.hypot(*rel) < 10.0
-    # and it acts by stopping (Rule 17(b)/8(e)): the speed is commanded to zero
-    assert log.u_d[k_act] == 0.0
+    # and it acts by stopping (Rule 17(b)/8(e)) or, if the TS would run into the stopped OS,
+    # by getting out of its way at right angles to its course (never to port across its bow)
+    if log.mode[k_act] == "dp":
+        assert log.u_d[k_act] == 0.0
+    else:
+        ts_course = log.ts[k_act, 0, 2]
+        off = abs(float(wrap_angle(log.psi_d[k_act] - ts_course)))
+        assert abs(off - math.pi / 2) < 1e-9
 
 
 @pytest.mark.parametrize("seed", range(4))
