@@ -46,6 +46,7 @@ bench: setup
 	$(PY) benchmarks/physics.py
 	$(PY) benchmarks/render.py
 	$(PY) benchmarks/planning.py
+	$(PY) benchmarks/encounters.py
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache build *.egg-info
