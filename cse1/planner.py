@@ -219,7 +219,11 @@ class PlannerOutput:
     path : (N, 2) array  [m]
         The whole current plan from the pose it was planned at (empty without a plan).
     origin : (2,) array  [m]
-        The OS position the current plan started from (the follower's first segment start).
+        The OS position the current plan started from.
+    segment_start : (2,) array  [m]
+        Start of the segment that ends at the first forwarded WP: the previous WP of the
+        plan, or ``origin`` for the first one (what the path follower measures its
+        cross-track error from, (5.4.2)).
     replanned : bool
         A search ran in this update (``plan_time`` > 0).
     reason : str
@@ -249,6 +253,7 @@ class PlannerOutput:
     waypoints: np.ndarray
     path: np.ndarray
     origin: np.ndarray
+    segment_start: np.ndarray
     replanned: bool
     reason: str
     rules: tuple[Encounter, ...]
@@ -494,8 +499,10 @@ class RecedingHorizonPlanner:
 
         def out(mode, reason, replanned=False, plan_time=0.0, expanded=0, heading=None, no_way_out=False):
             wps = self._path[self._k:self._k + P.forward] if mode == "path" else np.zeros((0, 2))
+            start = self._origin if self._k == 0 or self._k > len(self._path) else self._path[self._k - 1]
             res = PlannerOutput(
                 t=t, mode=mode, waypoints=wps.copy(), path=self._path.copy(), origin=self._origin.copy(),
+                segment_start=np.array(start, dtype=float).copy(),
                 replanned=replanned, reason=reason, rules=rules_t, regions=tuple(regions),
                 blocked=occ, activity=z, inside_region=inside, no_way_out=no_way_out,
                 trapped=no_way_out and mode == "dp", heading=heading,

@@ -462,11 +462,14 @@ def run(
             if k % every == 0:
                 out = rhp.update(t, eta, boat.velocity(), ships, world.velocities())
                 plans.append(out)
-                if out.mode == "path" and (out.replanned or plan_id is None or out.path is not plan_id):
-                    if out.replanned or plan_id is None:
-                        guidance.set_path(out.path, out.origin)
-                        plan_id = out.path
-                elif out.mode != "path":
+                if out.mode == "path":
+                    # hand the follower the forwarded WPs whenever they change (a new plan, or
+                    # the planner moved on to the next WP of the current one)
+                    key = (out.segment_start.tobytes(), out.waypoints.tobytes())
+                    if key != plan_id:
+                        guidance.set_path(out.waypoints, out.segment_start)
+                        plan_id = key
+                else:
                     plan_id = None
             mode = out.mode
             if mode == "path":
