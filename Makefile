@@ -47,6 +47,9 @@ bench: setup
 	$(PY) benchmarks/render.py
 	$(PY) benchmarks/planning.py
 	$(PY) benchmarks/encounters.py
+	$(PY) benchmarks/bezier.py
+	$(PY) benchmarks/allocation.py
+	$(PY) benchmarks/pathfollow.py
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache build *.egg-info
