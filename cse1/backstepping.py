@@ -272,7 +272,8 @@ class ManeuveringController:
     s0 : float
         Initial path parameter.
     s_max : float, optional
-        s is not advanced past this (the end of the path known so far).
+        s is not advanced past this (the end of the path known so far). Nor is it moved
+        below 0 (the start of the path) by the update law.
 
     Raises
     ------
@@ -303,6 +304,7 @@ class ManeuveringController:
                 f"{np.linalg.eigvalsh(0.5 * (sym + sym.T))}): raise K2"
             )
         self.s = checks.real(s0, "s0", "-")
+        self.s_min = 0.0 if self.s >= 0.0 else self.s
         self.s_max = None if s_max is None else checks.real(s_max, "s_max", "-")
         self.last: BacksteppingOutput | None = None
 
@@ -318,7 +320,7 @@ class ManeuveringController:
         dt = checks.non_negative(dt, "dt", "s")
         out = self.output(eta, nu, t, b_hat)
         self.last = out
-        s_new = self.s + out.s_dot * dt
+        s_new = max(self.s + out.s_dot * dt, self.s_min)
         if self.s_max is not None:
             s_new = min(s_new, self.s_max)
         self.s = s_new

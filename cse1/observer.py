@@ -64,15 +64,15 @@ def _mat(value, name: str) -> np.ndarray:
 class ObserverGains:
     """Injection gains L1 [1/s], L2 [N/m, N/m, N m/rad], L3 [N/(m s), ..] of (5.1.1).
 
-    Defaults: L1 = diag(0.5, 0.5, 0.5), L2 = diag(2, 3, 0.6), L3 = diag(0.3, 0.45, 0.09)
-    (= 0.3 L1 L2): conditions 2-4 hold with margin (l1 l2 - l3 = 0.7 l1 l2 > 0). Chosen so that
-    the position error settles in a few tens of seconds while the GNSS noise of 6.5.1
-    (0.2 m) is filtered; see docs/observer.md.
+    Defaults: L1 = diag(1, 1, 5), L2 = diag(4, 6, 8), L3 = 0.3 L1 L2 = diag(1.2, 1.8, 12):
+    conditions 2-4 hold with margin (l1 l2 - l3 = 0.7 l1 l2 > 0). The heading gains are high
+    because the compass is accurate (0.5 deg, 6.5.1) and a lagging heading estimate made the
+    controller's yaw loop oscillate (13 deg with L1 = 0.5 in yaw); see docs/observer.md.
     """
 
-    L1: np.ndarray = field(default_factory=lambda: np.diag([0.5, 0.5, 0.5]))
-    L2: np.ndarray = field(default_factory=lambda: np.diag([2.0, 3.0, 0.6]))
-    L3: np.ndarray = field(default_factory=lambda: np.diag([0.3, 0.45, 0.09]))
+    L1: np.ndarray = field(default_factory=lambda: np.diag([1.0, 1.0, 5.0]))
+    L2: np.ndarray = field(default_factory=lambda: np.diag([4.0, 6.0, 8.0]))
+    L3: np.ndarray = field(default_factory=lambda: np.diag([1.2, 1.8, 12.0]))
 
     def __post_init__(self) -> None:
         for name in ("L1", "L2", "L3"):
