@@ -69,15 +69,7 @@ def _vec3(value, name: str) -> np.ndarray:
     return a
 
 
-def _mat3(value, name: str) -> np.ndarray:
-    a = np.asarray(value, dtype=float)
-    if a.shape == (3,):
-        a = np.diag(a)
-    if a.shape != (3, 3):
-        raise ShapeError(f"{name} must be a 3x3 matrix or its diagonal (3,), got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ParameterError(f"{name} must be finite")
-    return a
+_mat3 = checks.matrix3
 
 
 @dataclass(frozen=True, eq=False)

@@ -12,9 +12,9 @@ from typing import Any
 
 import numpy as np
 
-from .errors import NonFiniteParameterError, ParameterError
+from .errors import NonFiniteError, NonFiniteParameterError, ParameterError, ShapeError
 
-__all__ = ["real", "positive", "non_negative"]
+__all__ = ["real", "positive", "non_negative", "matrix3"]
 
 
 def real(value: Any, name: str, unit: str = "-") -> float:
@@ -41,3 +41,18 @@ def non_negative(value: Any, name: str, unit: str = "-") -> float:
     if v < 0.0:
         raise ParameterError(f"{name} must be non-negative, got {value!r} {unit}")
     return v
+
+
+def matrix3(value: Any, name: str) -> np.ndarray:
+    """``value`` as a finite 3x3 float matrix; a (3,) vector is taken as its diagonal."""
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ShapeError(f"{name} must be a 3x3 matrix or its diagonal (3,), got {value!r}") from None
+    if a.shape == (3,):
+        a = np.diag(a)
+    if a.shape != (3, 3):
+        raise ShapeError(f"{name} must be a 3x3 matrix or its diagonal (3,), got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise NonFiniteError(f"{name} must be finite, got {a.tolist()!r}")
+    return a

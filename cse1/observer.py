@@ -49,15 +49,7 @@ __all__ = [
 ]
 
 
-def _mat(value, name: str) -> np.ndarray:
-    a = np.asarray(value, dtype=float)
-    if a.shape == (3,):
-        a = np.diag(a)
-    if a.shape != (3, 3):
-        raise ShapeError(f"{name} must be a 3x3 matrix or its diagonal (3,), got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise NonFiniteError(f"{name} must be finite, got {a.tolist()!r}")
-    return a
+_mat = checks.matrix3
 
 
 @dataclass(frozen=True, eq=False)

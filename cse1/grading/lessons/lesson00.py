@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 import cse1
-from cse1.grading import graded
+from cse1.grading import answers, graded
 
 import mujoco  # after cse1 (it picks MuJoCo's OpenGL backend first)
 
@@ -52,14 +52,7 @@ def _array(value, shape: tuple, what: str) -> np.ndarray:
 
 
 def _scalar(value, what: str) -> float:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise AssertionError(f"{what} should return a number, got {type(value).__name__}: {value!r}") from None
-    assert arr.size == 1, f"{what} should return one number, got {arr!r}"
-    x = float(arr.reshape(()))
-    assert math.isfinite(x), f"{what} returned {x!r}"
-    return x
+    return answers.number(value, what)
 
 
 def _R(ns, psi: float) -> np.ndarray:

@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from cse1.grading import graded
+from cse1.grading import answers, graded
 
 H = math.pi / 8          # head-on half-width (22.5 deg)
 O = 5 * math.pi / 8      # overtaking bearing (112.5 deg = 22.5 deg abaft the beam)
@@ -47,14 +47,7 @@ def _deg(a: float) -> str:
 
 
 def _float(value, what: str) -> float:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise AssertionError(f"{what} should return a number (an angle in rad), got {type(value).__name__}: {value!r}") from None
-    assert arr.size == 1, f"{what} should return one number, got {value!r}"
-    x = float(arr.reshape(()))
-    assert math.isfinite(x), f"{what} returned NaN or inf"
-    return x
+    return answers.number(value, what, 'a number (an angle in rad)')
 
 
 def _array(value, shape: tuple, what: str) -> np.ndarray:

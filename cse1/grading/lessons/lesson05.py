@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from cse1.grading import graded
+from cse1.grading import answers, graded
 
 TOL = 1e-9
 PI = math.pi
@@ -51,16 +51,7 @@ def _fmt(p) -> str:
 
 
 def _float(value, what: str) -> float:
-    if isinstance(value, (bool, np.bool_)):
-        raise AssertionError(f"{what} should return a number, got {value!r}")
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise AssertionError(f"{what} should return a number, got {type(value).__name__}: {value!r}") from None
-    assert arr.size == 1, f"{what} should return one number, got {value!r}"
-    x = float(arr.reshape(()))
-    assert math.isfinite(x), f"{what} returned NaN or inf"
-    return x
+    return answers.number(value, what)
 
 
 def _se(res, what: str) -> tuple[float, float]:
