@@ -17,7 +17,8 @@ __version__ = "0.1.0"
 
 #: Submodules imported on first use (they load matplotlib, Pillow, OpenGL or Jupyter pieces).
 _LAZY = ("render", "plots", "overlays", "style", "course", "grading", "cli", "binn", "hybrid_astar",
-         "grid_astar", "scenarios", "autopilot", "colregs", "world")
+         "grid_astar", "scenarios", "autopilot", "colregs", "world", "planner", "los", "kinematic", "runner",
+         "bezier", "backstepping", "allocation", "pathfollow", "observer", "gnc", "checks")
 
 
 def __getattr__(name: str):
