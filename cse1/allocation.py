@@ -262,18 +262,23 @@ def _default_pinv() -> np.ndarray:
     return T
 
 
-def _as_tau_array(tau) -> np.ndarray:
-    if isinstance(tau, (str, bytes)):
-        raise ShapeError(f"tau must be 3 numbers [X, Y, N] or an (n, 3) array, got {tau!r}")
+def _as_rows(value, n: int, name: str, what: str) -> np.ndarray:
+    """``value`` as a finite (n,) or (k, n) float array, else ShapeError / NonFiniteError naming it."""
+    if isinstance(value, (str, bytes)):
+        raise ShapeError(f"{name} must be {what}, got {value!r}")
     try:
-        t = np.array(tau, dtype=float)
+        a = np.array(value, dtype=float)
     except (TypeError, ValueError):
-        raise ShapeError(f"tau must be 3 numbers [X, Y, N] or an (n, 3) array, got {tau!r}") from None
-    if t.ndim not in (1, 2) or t.shape[-1] != 3:
-        raise ShapeError(f"tau must have shape (3,) or (n, 3), got shape {t.shape}")
-    if not np.all(np.isfinite(t)):
-        raise NonFiniteError(f"tau must be finite, got {t.tolist()}")
-    return t
+        raise ShapeError(f"{name} must be {what}, got {value!r}") from None
+    if a.ndim not in (1, 2) or a.shape[-1] != n:
+        raise ShapeError(f"{name} must have shape ({n},) or (k, {n}), got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise NonFiniteError(f"{name} must be finite, got {a.tolist()}")
+    return a
+
+
+def _as_tau_array(tau) -> np.ndarray:
+    return _as_rows(tau, 3, "tau", "3 numbers [X, Y, N] or an (n, 3) array")
 
 
 # --------------------------------------------------------------------------------------------
@@ -341,17 +346,7 @@ def vsp_cartesian(polar, bt=0.0) -> np.ndarray:
 
 
 def _as_u_array(u_e) -> np.ndarray:
-    if isinstance(u_e, (str, bytes)):
-        raise ShapeError(f"u_e must be 5 numbers (App. C), got {u_e!r}")
-    try:
-        u = np.array(u_e, dtype=float)
-    except (TypeError, ValueError):
-        raise ShapeError(f"u_e must be 5 numbers (App. C) or an (n, 5) array, got {u_e!r}") from None
-    if u.ndim not in (1, 2) or u.shape[-1] != 5:
-        raise ShapeError(f"u_e must have shape (5,) or (n, 5), got shape {u.shape}")
-    if not np.all(np.isfinite(u)):
-        raise NonFiniteError(f"u_e must be finite, got {u.tolist()}")
-    return u
+    return _as_rows(u_e, 5, "u_e", "5 numbers (App. C) or an (n, 5) array")
 
 
 # --------------------------------------------------------------------------------------------

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-__all__ = ["number"]
+__all__ = ["array", "number"]
 
 
 def number(value, what: str, kind: str = "a number") -> float:
@@ -25,3 +25,15 @@ def number(value, what: str, kind: str = "a number") -> float:
     x = float(arr.reshape(()))
     assert math.isfinite(x), f"{what} returned {x!r} (NaN or inf)"
     return x
+
+
+def array(value, shape: tuple, what: str) -> np.ndarray:
+    """``value`` as a finite float array of ``shape``; ``what`` names the call."""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise AssertionError(f"{what} should return numbers (a numpy array of shape {shape}), "
+                             f"got {type(value).__name__}: {value!r}") from None
+    assert arr.shape == shape, f"{what} should return an array of shape {shape}, got shape {arr.shape}: {arr!r}"
+    assert np.all(np.isfinite(arr)), f"{what} returned NaN or inf: {arr!r}"
+    return arr

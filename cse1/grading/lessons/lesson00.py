@@ -40,15 +40,7 @@ def _model():
 
 
 def _array(value, shape: tuple, what: str) -> np.ndarray:
-    """``value`` as a finite float array of ``shape``, or an AssertionError naming ``what``."""
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise AssertionError(f"{what} should return numbers (a numpy array of shape {shape}), "
-                             f"got {type(value).__name__}: {value!r}") from None
-    assert arr.shape == shape, f"{what} should return an array of shape {shape}, got shape {arr.shape}: {arr!r}"
-    assert np.all(np.isfinite(arr)), f"{what} returned NaN or inf: {arr!r}"
-    return arr
+    return answers.array(value, shape, what)
 
 
 def _scalar(value, what: str) -> float:
