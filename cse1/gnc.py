@@ -35,7 +35,7 @@ from .bezier import BezierParams, BezierPath
 from .colregs import ColregsParams
 from .errors import Cse1Error, ParameterError
 from .observer import GNSSCompass, ObserverGains, PassiveObserver
-from .pathfollow import PathFollowParams, _speed_with_arrival
+from .pathfollow import PathFollowParams, speed_function
 from .planner import PlannerParams, RecedingHorizonPlanner
 
 __all__ = ["GNCParams", "GNCLog", "run_gnc"]
@@ -100,6 +100,7 @@ class GNCLog:
     reached: bool
     wall_time: float
     block_time: dict
+    scenario_bias: tuple = (0.3, 0.1, 0.02)
 
     def kpis(self) -> dict:
         """Deviation (6.5.2) from the desired position, observer errors, thruster use, CPA."""
@@ -121,8 +122,6 @@ class GNCLog:
             "replans": len(self.paths),
             "wall_time": float(self.wall_time),
         }
-
-    scenario_bias: tuple = (0.3, 0.1, 0.02)
 
 
 def run_gnc(scenario, *, params: GNCParams | None = None, seed: int | None = None, T_max: float | None = None,
@@ -174,6 +173,7 @@ def run_gnc(scenario, *, params: GNCParams | None = None, seed: int | None = Non
 
     t_start_path = 0.0
     reached = False
+    ctl_mode = ""  # what the current controller was built for: "path", "evade" or "dp"
     try:
         for k in range(n_max):
             t = k * h
@@ -192,7 +192,7 @@ def run_gnc(scenario, *, params: GNCParams | None = None, seed: int | None = Non
                 times["planner"] += _time.perf_counter() - c1
                 c2 = _time.perf_counter()
                 if out.mode == "path" and (ctl is None or out.replanned and "kept" not in out.reason
-                                           or getattr(ctl, "_mode", "") != "path"):
+                                           or ctl_mode != "path"):
                     wps = np.vstack([eh[:2][None, :], out.waypoints])
                     try:
                         path = BezierPath.from_waypoints(wps, float(eh[2]), F.bezier, on_infeasible="relax")
@@ -203,21 +203,21 @@ def run_gnc(scenario, *, params: GNCParams | None = None, seed: int | None = Non
                         Fp = PathFollowParams(speed=F.speed, ramp_time=0.0 if paths else F.ramp_time, dt=h,
                                               gains=F.gains, bezier=F.bezier, allocation=F.allocation,
                                               arrival=F.arrival)
-                        ctl = new_controller(path, _speed_with_arrival(path, Fp))
-                        ctl._mode = "path"
+                        ctl = new_controller(path, speed_function(path, Fp))
+                        ctl_mode = "path"
                         paths.append((t, path))
-                elif out.mode == "evade" and out.heading is not None and getattr(ctl, "_mode", "") != "evade":
+                elif out.mode == "evade" and out.heading is not None and ctl_mode != "evade":
                     p0 = eh[:2]
                     p1 = p0 + 6.0 * np.array([math.cos(out.heading), math.sin(out.heading)])
                     path = BezierPath.from_waypoints(np.vstack([p0, p1]), float(eh[2]), F.bezier, on_infeasible="relax")
                     Fp = PathFollowParams(speed=F.speed, ramp_time=0.0, dt=h, gains=F.gains, bezier=F.bezier,
                                           allocation=F.allocation, arrival=1.0)
-                    ctl = new_controller(path, _speed_with_arrival(path, Fp))
-                    ctl._mode = "evade"
+                    ctl = new_controller(path, speed_function(path, Fp))
+                    ctl_mode = "evade"
                     paths.append((t, path))
-                elif out.mode in ("dp", "done") and ctl is not None and getattr(ctl, "_mode", "") not in ("dp",):
+                elif out.mode in ("dp", "done") and ctl is not None and ctl_mode != "dp":
                     ctl = new_controller(ctl.path, hold_speed, s0=ctl.s)
-                    ctl._mode = "dp"
+                    ctl_mode = "dp"
                 times["generator"] += _time.perf_counter() - c2
             if out.mode == "done":
                 reached = True

@@ -30,7 +30,7 @@ from .bezier import BezierParams, BezierPath
 from .errors import ParameterError
 from .overlays import as_points
 
-__all__ = ["PathFollowParams", "PathFollowLog", "follow_path", "speed_scale"]
+__all__ = ["PathFollowParams", "PathFollowLog", "follow_path", "speed_function", "speed_scale"]
 
 
 @dataclass(frozen=True)
@@ -210,7 +210,7 @@ def speed_scale(path: BezierPath, P: PathFollowParams, vessel=None, limits=None)
     return f, f.derivative()
 
 
-def _speed_with_arrival(path: BezierPath, P: PathFollowParams):
+def speed_function(path: BezierPath, P: PathFollowParams):
     """speed(s, t) -> (v_d, v_d^s, v_d^t): (2.2.6) with U = U_ref(t) g(s) (:func:`speed_scale`)."""
     base = path.speed_profile(P.u_ref, P.u_ref_dot)
     g, dg = speed_scale(path, P)
@@ -268,7 +268,7 @@ def follow_path(
     psi0 = checks.real(psi0, "psi0", "rad")
     wall0 = _time.perf_counter()
     path = BezierPath.from_waypoints(wps, psi0, P.bezier, occupancy=occupancy, cell=cell)
-    ctl = ManeuveringController(path, _speed_with_arrival(path, P),
+    ctl = ManeuveringController(path, speed_function(path, P),
                                 model=DesignModel.from_vessel(U=P.design_speed), gains=P.gains, s_max=path.s_max)
     own = sim is None
     sim = Simulator(dt=P.dt) if own else sim
