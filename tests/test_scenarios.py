@@ -31,7 +31,7 @@ ENCOUNTERS = {  # built-in name: (thesis TS, motion, safe distance [m])
     "random_give_way": ("GW", "random_walk", 5 * L),
     "random_head_on": ("HO", "random_walk", 2 * L),
 }
-BUILTINS = (*ENCOUNTERS, "evaluation", "crossing_and_head_on")
+BUILTINS = (*ENCOUNTERS, "evaluation", "crossing_and_head_on", "gnc_crossing")
 DATA = Path(sc.__file__).parent / "scenario_files"
 
 
@@ -98,6 +98,28 @@ def test_crossing_and_head_on():
     assert len(s.ships) == 2 and s.ships[0] == thesis_target_ship("HO")
     assert s.expected == ("HO", "SO")
     assert s.safe_distance == pytest.approx(2 * L)
+
+
+def test_gnc_crossing_is_give_way_with_static_obstacles_off_the_ts_track():
+    # thesis 6.5 (reconstructed): the 6.4.2 give-way TS plus static blocks it never sails through
+    s = load("gnc_crossing")
+    _table_6_4_1(s)
+    assert s.ships == (thesis_target_ship("GW"),) and s.expected == ("GW",)
+    assert s.safe_distance == pytest.approx(5 * L)
+    assert s.obstacles.sum() == 16
+    ts = s.ships[0]
+    t = np.linspace(0.0, s.T_max, 20001)
+    x = ts.x + ts.speed * math.cos(ts.psi) * t
+    y = ts.y + ts.speed * math.sin(ts.psi) * t
+    i, j = np.floor(x / s.cell[0]).astype(int), np.floor(y / s.cell[1]).astype(int)
+    inside = (i >= 0) & (i < s.obstacles.shape[0]) & (j >= 0) & (j < s.obstacles.shape[1])
+    assert inside[:100].all() and not s.obstacles[i[inside], j[inside]].any()
+    # nor do the start, the goal or the direct course's first 15 m touch a block (Fig. 6.5.3:
+    # "initially, both paths are attracted straight towards the target")
+    d = np.linspace(0.0, 15.0, 301)
+    c = math.atan2(s.goal[1] - s.start[1], s.goal[0] - s.start[0])
+    xo, yo = s.start[0] + d * math.cos(c), s.start[1] + d * math.sin(c)
+    assert not s.obstacles[np.floor(xo / 3).astype(int), np.floor(yo / 3).astype(int)].any()
 
 
 @pytest.mark.parametrize("name", [n for n in BUILTINS if n != "evaluation"])
