@@ -70,6 +70,7 @@ def _vec3(value, name: str) -> np.ndarray:
 
 
 _mat3 = checks.matrix3
+_TWO_PI = 2.0 * math.pi
 
 
 @dataclass(frozen=True, eq=False)
@@ -220,6 +221,13 @@ def backstepping_law(
     v_d = checks.real(v_d, "v_d", "1/s")
     v_d_s = checks.real(v_d_s, "v_d_s", "1/s")
     v_d_t = checks.real(v_d_t, "v_d_t", "1/s^2")
+    return _law(eta, nu, eta_d, eta_d_s, eta_d_s2, v_d, v_d_s, v_d_t, b_hat, model, gains)
+
+
+def _law(eta: np.ndarray, nu: np.ndarray, eta_d: np.ndarray, eta_d_s: np.ndarray, eta_d_s2: np.ndarray,
+         v_d: float, v_d_s: float, v_d_t: float, b_hat: np.ndarray, model: DesignModel,
+         gains: BacksteppingGains) -> BacksteppingOutput:
+    """:func:`backstepping_law` on validated float arrays (the controller's hot path)."""
     K1, K2, M, D = gains.K1, gains.K2, model.M, model.D
 
     psi, r = float(eta[2]), float(nu[2])
@@ -228,12 +236,12 @@ def backstepping_law(
     S = np.array([[0.0, -r, 0.0], [r, 0.0, 0.0], [0.0, 0.0, 0.0]])
 
     e = eta - eta_d
-    e[2] = float(wrap_angle(e[2]))
+    e[2] = (e[2] + math.pi) % _TWO_PI - math.pi  # wrap to [-pi, pi)
     z1 = RT @ e                                   # (B.1a)
     z1_s = -RT @ eta_d_s                          # (B.1c)
     V1 = 0.5 * float(z1 @ z1)                     # (B.5a)
     V1_s = -float(eta_d_s @ e)                    # (B.5c)
-    norm = float(np.linalg.norm(eta_d_s))
+    norm = math.sqrt(float(eta_d_s @ eta_d_s))
     if norm == 0.0:
         raise ParameterError("eta_d_s is zero: the path has no tangent at this s (a degenerate path)")
     s_dot = v_d - gains.mu * V1_s / norm          # (5.3.3)
@@ -299,13 +307,32 @@ class ManeuveringController:
         self.s_min = 0.0 if self.s >= 0.0 else self.s
         self.s_max = None if s_max is None else checks.real(s_max, "s_max", "-")
         self.last: BacksteppingOutput | None = None
+        #: eta_d at the s of the last evaluation (x_d, y_d, psi_d) [m, m, rad]
+        self.reference: np.ndarray | None = None
 
     def output(self, eta, nu, t: float, b_hat=(0.0, 0.0, 0.0)) -> BacksteppingOutput:
         """The control law at the current s (no state change)."""
         s = self.s
         v_d, v_d_s, v_d_t = self.speed(s, t)
-        return backstepping_law(eta, nu, self.path.eta_d(s), self.path.eta_d_s(s), self.path.eta_d_s2(s),
-                                v_d, v_d_s, v_d_t, b_hat, model=self.model, gains=self.gains)
+        evaluate = getattr(self.path, "evaluate", None)
+        if evaluate is not None:  # one evaluation for eta_d and its derivatives (a BezierPath)
+            ref = evaluate(s)
+            ed, eds, eds2 = ref[0], ref[1], ref[2]
+        else:
+            ed, eds, eds2 = self.path.eta_d(s), self.path.eta_d_s(s), self.path.eta_d_s2(s)
+        try:
+            x = np.concatenate([np.asarray(a, dtype=float).reshape(3) for a in (eta, nu, ed, eds, eds2, b_hat)])
+            vs = (float(v_d), float(v_d_s), float(v_d_t))
+            ok = math.isfinite(float(x.sum()) + sum(vs))
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:  # raises the descriptive error
+            return backstepping_law(eta, nu, ed, eds, eds2, v_d, v_d_s, v_d_t, b_hat, model=self.model,
+                                    gains=self.gains)
+        args = (x[0:3], x[3:6], x[6:9], x[9:12], x[12:15])
+        b = x[15:18]
+        self.reference = args[2]
+        return _law(*args, *vs, b, self.model, self.gains)
 
     def update(self, eta, nu, t: float, dt: float, b_hat=(0.0, 0.0, 0.0)) -> np.ndarray:
         """tau [N, N, N m] for this step, then advance s by s_dot dt (forward Euler). Returns tau."""

@@ -50,6 +50,9 @@ __all__ = [
 
 
 _mat = checks.matrix3
+_TWO_PI = 2.0 * math.pi
+_ZERO3 = np.zeros(3)
+_ZERO3.setflags(write=False)
 
 
 @dataclass(frozen=True, eq=False)
@@ -150,6 +153,8 @@ class PassiveObserver:
             if bad:
                 raise ParameterError(f"observer gains violate the stability conditions of 5.1: {bad}")
         self._Minv = np.linalg.inv(self.model.M)
+        self._MinvD = self._Minv @ self.model.D
+        self._L1, self._L2, self._L3 = self.gains.L1, self.gains.L2, self.gains.L3
         self.reset(eta0)
 
     def reset(self, eta0=(0.0, 0.0, 0.0)) -> None:
@@ -165,19 +170,18 @@ class PassiveObserver:
         """(eta_hat_dot, nu_hat_dot, b_hat_dot) of (5.1.1) for measurement y (or None) and tau."""
         tau = np.asarray(tau, dtype=float)
         if y is None:
-            e = np.zeros(3)
+            e = _ZERO3
             psi = float(self.eta_hat[2])
         else:
             y = np.asarray(y, dtype=float)
             e = y - self.eta_hat
-            e[2] = float(wrap_angle(e[2]))
+            e[2] = (e[2] + math.pi) % _TWO_PI - math.pi  # wrapped to [-pi, pi)
             psi = float(y[2])
         c, s = math.cos(psi), math.sin(psi)
         R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        L1, L2, L3 = self.gains.L1, self.gains.L2, self.gains.L3
-        eta_dot = R @ self.nu_hat + L1 @ e
-        nu_dot = self._Minv @ (-self.model.D @ self.nu_hat + R.T @ self.b_hat + R.T @ (L2 @ e) + tau)
-        b_dot = L3 @ e
+        eta_dot = R @ self.nu_hat + self._L1 @ e
+        nu_dot = self._Minv @ (R.T @ (self.b_hat + self._L2 @ e) + tau) - self._MinvD @ self.nu_hat
+        b_dot = self._L3 @ e
         return eta_dot, nu_dot, b_dot
 
     def update(self, y, tau, dt: float) -> None:
@@ -187,10 +191,10 @@ class PassiveObserver:
             ya = np.asarray(y, dtype=float)
             if ya.shape != (3,):
                 raise ShapeError(f"y must be (x, y, psi), got shape {ya.shape}")
-            if not np.all(np.isfinite(ya)):
+            if not math.isfinite(float(ya.sum())):
                 raise NonFiniteError(f"y must be finite, got {ya.tolist()!r}")
         ta = np.asarray(tau, dtype=float)
-        if ta.shape != (3,) or not np.all(np.isfinite(ta)):
+        if ta.shape != (3,) or not math.isfinite(float(ta.sum())):
             raise ShapeError(f"tau must be a finite (X, Y, N), got {tau!r}")
         ed, nd, bd = self.derivatives(y, ta)
         self.eta_hat = self.eta_hat + dt * ed

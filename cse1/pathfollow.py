@@ -16,6 +16,8 @@ y starboard).
 
 from __future__ import annotations
 
+from bisect import bisect_right
+
 import math
 import sys
 import time as _time
@@ -213,13 +215,22 @@ def speed_scale(path: BezierPath, P: PathFollowParams, vessel=None, limits=None)
 def speed_function(path: BezierPath, P: PathFollowParams):
     """speed(s, t) -> (v_d, v_d^s, v_d^t): (2.2.6) with U = U_ref(t) g(s) (:func:`speed_scale`)."""
     base = path.speed_profile(P.u_ref, P.u_ref_dot)
-    g, dg = speed_scale(path, P)
+    g, _ = speed_scale(path, P)
     s_max = path.s_max
+    # g is a piecewise cubic (scipy PPoly); evaluated here in scalar arithmetic (the
+    # controller's hot path: a scipy call costs ~30 us, this ~2 us)
+    knots = [float(x) for x in g.x]
+    coef = [tuple(float(c) for c in g.c[:, i]) for i in range(g.c.shape[1])]
+    last = len(coef) - 1
 
     def speed(s: float, t: float):
         v, vs, vt = base(s, t)
         sc = min(max(float(s), 0.0), s_max)
-        gs, dgs = float(g(sc)), float(dg(sc))
+        i = min(max(bisect_right(knots, sc) - 1, 0), last)
+        x = sc - knots[i]
+        c3, c2, c1, c0 = coef[i]
+        gs = ((c3 * x + c2) * x + c1) * x + c0
+        dgs = (3.0 * c3 * x + 2.0 * c2) * x + c1
         return gs * v, gs * vs + dgs * v, gs * vt
 
     return speed
