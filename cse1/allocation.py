@@ -1065,6 +1065,25 @@ class Allocator:
         """Forget the warm start."""
         self._mu = None
 
+    def axis_limits(self) -> tuple[float, float, float]:
+        """The largest |X| [N], |Y| [N], |N| [N m] the thrusters reach, one axis at a time.
+
+        Found by allocating a request far out of reach along each axis (+ and -) and reading
+        the achieved component (CSEI: 2.06 N, 4.50 N, 1.97 N m; the yaw moment comes with a
+        side force, which the allocator gives up first). Not warm-started, not cached.
+        """
+        P = self._problem
+        best = [0.0, 0.0, 0.0]
+        big = 1e3
+        for j in range(3):
+            for sign in (1.0, -1.0):
+                t = [0.0, 0.0, 0.0]
+                t[j] = sign * big
+                c0, c1, c2 = _clamped(P, t)
+                out = P.solve(c0, c1, c2, None, P.params.tol, P.params.max_iter)
+                best[j] = max(best[j], abs(float(_result(P, t, out).tau_achieved[j])))
+        return tuple(best)
+
     def __call__(self, tau) -> Allocation:
         """Allocate ``tau`` [X N, Y N, N N m]; see :func:`allocate`."""
         P = self._problem

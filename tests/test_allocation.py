@@ -765,3 +765,25 @@ def test_allocation_applied_to_the_mujoco_model_gives_tau_achieved(sim, tau):
     if a.feasible:
         np.testing.assert_allclose(sim.acceleration(u=a.u), sim.acceleration(tau=tau), atol=1e-10)
     sim.reset()
+
+
+def test_axis_limits_are_the_reach_along_each_axis():
+    from cse1.allocation import Allocator
+
+    X, Y, N = Allocator().axis_limits()
+    # surge: both VSPs fully forward (2 x 1.03 N); the bow thruster cannot help
+    assert X == pytest.approx(2.06, abs=1e-6)
+    # every achieved component stays within the reach, and the reach is achieved
+    alloc = Allocator()
+    for j, lim in enumerate((X, Y, N)):
+        for sign in (1.0, -1.0):
+            t = np.zeros(3)
+            t[j] = sign * 50.0
+            a = alloc(t)
+            assert abs(a.tau_achieved[j]) == pytest.approx(lim, rel=1e-6)
+            t[j] = sign * 0.999 * lim  # just inside: reached exactly (N with the side force given up first)
+            if j < 2:
+                assert alloc(t).feasible
+    # a yaw moment beyond the moment arms of the VSPs and the BT is impossible: N_max <= sum |arm| x thrust
+    B = alloc.thrust_matrix
+    assert N <= np.abs(B[2]) @ np.array([1.03, 1.03, 1.03, 1.03, 2.629]) + 1e-9
