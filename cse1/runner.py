@@ -35,7 +35,7 @@ from .los import LOSGuidance, LOSParams
 from .overlays import Overlays
 from .planner import PlannerOutput, PlannerParams, RecedingHorizonPlanner
 
-__all__ = ["RunLog", "RunOutcome", "run", "VESSELS"]
+__all__ = ["RunLog", "RunOutcome", "make_run_log", "run", "VESSELS"]
 
 #: Vessel models :func:`run` can drive.
 VESSELS = ("mujoco", "kinematic")
@@ -504,6 +504,27 @@ def run(
     MODE = MODE.astype(str)
     RULES = RULES.astype(str).reshape(n, n_ts)
 
+    return make_run_log(scenario, vessel, T, ETA, NU, PSI_D, U_D, MODE, TS, RULES, plans, replans=rhp.replans,
+                        planner=planner, update_every=every, wall_time=_time.perf_counter() - wall0)
+
+
+def make_run_log(scenario, vessel: str, T, ETA, NU, PSI_D, U_D, MODE, TS, RULES, plans, *, replans: int,
+                 planner: PlannerParams, update_every: int, wall_time: float) -> RunLog:
+    """A :class:`RunLog` with its :class:`RunOutcome` from the sampled signals of a run.
+
+    Shared by :func:`run` and the full GNC loop (:func:`cse1.gnc.run_gnc`): ``T`` (n,) [s],
+    ``ETA``/``NU`` (n, 3), ``PSI_D``/``U_D`` (n,) commands, ``MODE`` (n,) str, ``TS`` (n, k, 3),
+    ``RULES`` (n, k) str, ``plans`` every planner update (each ``update_every`` samples).
+    """
+    n = len(T)
+    n_ts = TS.shape[1]
+    h = scenario.h
+    every = update_every
+    radii = tuple(s.radius for s in scenario.ships)
+    obs_idx = np.argwhere(scenario.obstacles)
+    dX, dY = scenario.cell
+    rects = np.column_stack([obs_idx[:, 0] * dX, obs_idx[:, 1] * dY, (obs_idx[:, 0] + 1) * dX,
+                             (obs_idx[:, 1] + 1) * dY]) if len(obs_idx) else np.zeros((0, 4))
     # outcome figures ---------------------------------------------------------------------
     os_r = planner.os_radius
     step_len = np.hypot(*np.diff(ETA[:, :2], axis=0).T) if n > 1 else np.zeros(0)
@@ -526,7 +547,7 @@ def run(
         min_distance=min_d,
         min_distance_time=min_t,
         min_obstacle_clearance=float(clearance),
-        replans=rhp.replans,
+        replans=replans,
         plan_time_mean=float(np.mean(times)) if times else 0.0,
         plan_time_max=float(np.max(times)) if times else 0.0,
         dp_time=float(dt_mode[MODE == "dp"].sum()),
@@ -534,7 +555,7 @@ def run(
         inside_region_time=float(dt_mode[inside].sum()),
         trapped=any(p.trapped for p in plans),
         no_way_out=sum(p.no_way_out for p in plans),
-        wall_time=_time.perf_counter() - wall0,
+        wall_time=wall_time,
     )
     return RunLog(scenario=scenario, vessel=vessel, t=T, eta=ETA, nu=NU, psi_d=PSI_D, u_d=U_D, mode=MODE,
                   ts=TS, rules=RULES, plans=tuple(plans), outcome=outcome, ts_radius=radii)
