@@ -3,11 +3,13 @@
 Commands
 --------
 demo
-    Turning circle and zig-zag on the MuJoCo physics: prints their characteristic figures,
-    writes ``DIR/demo_manoeuvres.png`` (NE plots), ``DIR/demo_figures.json``, runs the thesis'
-    head-on encounter (6.4.2) and writes ``DIR/demo_encounter.png`` (snapshots), and, rendered
-    offscreen by MuJoCo, ``DIR/demo.mp4`` (both trials, chart view with a chase inset) and
-    ``DIR/demo.png`` (a still of the turning circle).
+    The main job. Turning circle and zig-zag on the MuJoCo physics: prints their
+    characteristic figures, writes ``DIR/demo_manoeuvres.png`` (NE plots) and
+    ``DIR/demo_figures.json``; then the autonomous transit of thesis 6.5 (``gnc_crossing``)
+    with the full GNC loop on MuJoCo, pragmatic and optimal generators: ``DIR/demo.mp4``
+    (rendered offscreen by MuJoCo), ``DIR/demo.png`` (its middle frame), ``DIR/demo_ne.png``
+    (Fig. 6.5.3), ``DIR/demo_observer.png`` (6.5.1), ``DIR/demo_control.png`` (6.5.2),
+    ``DIR/demo_kpis.md`` / ``.json`` (Table 6.5.2 side by side) and a one-line summary.
 video WHAT --out FILE
     Render a video (``.mp4`` or ``.gif``) of ``demo`` (both trials), ``turning`` or ``zigzag``.
 grade NOTEBOOK [--lesson NN] [--json FILE] [--timeout S] [--tests FILE.py]
@@ -25,6 +27,11 @@ run SCENARIO [--vessel mujoco|kinematic] [--seed N] [--plot FILE] [--video FILE]
     writes snapshots like Figs. 6.4.4-6.4.8, ``--video`` an offscreen MuJoCo video (chart
     view, chase inset), ``--json`` the outcome. Exit 0 when the run completes, whatever the
     outcome; 2 for bad input.
+run SCENARIO --loop gnc [--generator G|both] [--current SPEED,DIR] [--report DIR] [--no-video]
+    The full GNC loop on MuJoCo (observer on noisy measurements with the 6.5.1 bias, planner,
+    Bézier generator, backstepping, allocation), once per generator (default: pragmatic and
+    optimal); ``--report DIR`` (implies ``--loop gnc``) writes the NE plot, the time series
+    like Figs. 6.5.1-6.5.2, the KPI table (Markdown and JSON) and the video.
 course build [--check] [--solutions DIR] [--lessons DIR]
     Generate the student notebooks ``lessons/NN_*.ipynb`` from ``course/solutions/``
     (``--check``: only check that the committed ones are up to date).
@@ -186,29 +193,36 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     js = out / "demo_figures.json"
     js.write_text(json.dumps(_finite_or_none(figures), indent=2) + "\n")
     written = [png, js]
-    # an encounter of 6.4.2 on the same physics: planner, COLREGs region, LOS
-    from .runner import run as run_scenario
+    # the main job: the autonomous transit of thesis 6.5 with the full GNC loop on MuJoCo,
+    # pragmatic and optimal generators side by side
+    from .gnc import GNCParams, run_gnc
+    from .report import write_report
 
-    enc = run_scenario("head_on", vessel="mujoco", T_max=120.0 if args.quick else None, progress=progress)
-    print(enc.summary())
-    fig = enc.plot()
-    enc_png = out / "demo_encounter.png"
-    fig.savefig(enc_png, dpi=110)
-    plt.close(fig)
-    figures["encounter_head_on"] = enc.outcome.as_dict()
+    q = args.quick
+    T_max = 40.0 if q else None
+    print("the full GNC loop on MuJoCo: scenario gnc_crossing (thesis 6.5), pragmatic and optimal generators")
+    logs = {g: run_gnc("gnc_crossing", params=GNCParams(generator=g), T_max=T_max, progress=progress)
+            for g in ("pragmatic", "optimal")}
+    for lg in logs.values():
+        print(lg.summary())
+    files = write_report(logs, out, prefix="demo_", video=not args.no_video, still=True,
+                         fps=5 if q else 15, speed=20, width=320 if q else 640, height=240 if q else 480,
+                         progress=progress)
+    if "video" in files:  # the main video and its still keep their familiar names
+        files["video"] = files["video"].replace(out / "demo.mp4")
+        files["still"] = files["still"].replace(out / "demo.png")
+        print(f"rendered the video offscreen (MUJOCO_GL = {_gl_backend()})")
+    written += list(files.values())
+    figures["gnc_crossing"] = {g: lg.kpis() for g, lg in logs.items()}
     js.write_text(json.dumps(_finite_or_none(figures), indent=2) + "\n")
-    written.append(enc_png)
-    if not args.no_video:
-        mp4, still = out / "demo.mp4", out / "demo.png"
-        q = args.quick
-        n = _write_trial_video(
-            mp4, trials, fps=10 if q else 30, speed=8 if q else 4, view="chart", inset="chase",
-            width=320 if q else 640, height=240 if q else 480, progress=progress, still=still,
-        )
-        written += [mp4, still]
-        print(f"rendered {n} frames offscreen (MUJOCO_GL = {_gl_backend()})")
     for f in written:
         print(f"wrote {f}")
+    k = figures["gnc_crossing"]["pragmatic"]
+    print(f"summary: gnc_crossing {'reached the target' if k['reached'] else 'did NOT reach the target'} at "
+          f"t = {k['time']:.0f} s; deviation {1e3 * k['mean_deviation']:.0f} mm mean / {1e3 * k['max_deviation']:.0f} mm "
+          f"max (thesis 65 / 210); closest TS {min(k['min_distance'], default=math.nan):.1f} m (safe "
+          f"{k['safe_distance']:.1f} m); observer {100 * k['observer']['position_rms']:.1f} cm rms; "
+          f"{k['realtime_factor']:.0f}x real time; files in {out}/")
     return 0
 
 
@@ -248,10 +262,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise ParameterError("run needs a SCENARIO (a built-in name or a .toml/.json file); see cse1 run --list")
     if args.video and Path(args.video).suffix.lower() not in (".mp4", ".gif"):
         raise ParameterError(f"--video must end in .mp4 or .gif, got {args.video!r}")
-    from .runner import run
-
     sc = load(args.scenario)
     progress = not args.no_progress
+    loop = args.loop or ("gnc" if args.report else "los")
+    if loop == "gnc":
+        return _run_gnc(args, sc, progress)
+    if args.report:
+        raise ParameterError("--report needs the full GNC loop (--loop gnc); the LOS loop has --plot/--video/--json")
+    if args.generator or args.current:
+        raise ParameterError("--generator and --current belong to the full GNC loop (--loop gnc)")
+    from .runner import run
+
     print(f"cse1 run {sc.name}: {len(sc.ships)} target ship(s), {args.vessel} vessel")
     log = run(sc, vessel=args.vessel, seed=args.seed, T_max=args.T_max, progress=progress)
     print(log.summary())
@@ -274,6 +295,65 @@ def _cmd_run(args: argparse.Namespace) -> int:
         with VideoWriter(args.video, fps=args.fps) as w:
             for frame in render_frames(log, fps=args.fps, speed=args.speed, view="chart",
                                        overlays_at=lambda t, eta: log.overlays_at(t), width=args.width,
+                                       height=args.height, inset="chase",
+                                       progress="rendering" if progress else None):
+                w.append(frame)
+                n += 1
+        print(f"wrote {args.video} ({n} frames at {args.fps:g} fps, {args.speed:g}x speed)")
+    return 0
+
+
+def _parse_current(text: str):
+    """``SPEED,DIRECTION``: speed [m/s], direction the water flows towards [deg from North]."""
+    from .current import Current
+    from .errors import ParameterError
+
+    try:
+        speed, direction = (float(v) for v in text.split(","))
+    except ValueError:
+        raise ParameterError(f"--current must be SPEED,DIRECTION (m/s, deg towards from North), got {text!r}") from None
+    return Current(speed=speed, direction=math.radians(direction))
+
+
+def _run_gnc(args: argparse.Namespace, sc, progress: bool) -> int:
+    """``cse1 run --loop gnc``: the full GNC loop on MuJoCo, one run per generator."""
+    from .gnc import GNCParams, run_gnc
+
+    gens = ("pragmatic", "optimal") if args.generator in (None, "both") else (args.generator,)
+    params = GNCParams() if not args.current else GNCParams(current=_parse_current(args.current))
+    print(f"cse1 run {sc.name}: {len(sc.ships)} target ship(s), full GNC loop on MuJoCo, generator(s) {', '.join(gens)}")
+    logs = {}
+    for g in gens:
+        logs[g] = run_gnc(sc, params=params.replace(generator=g), seed=args.seed, T_max=args.T_max, progress=progress)
+        print(logs[g].summary())
+    first = logs[gens[0]]
+    if args.report:
+        from .report import write_report
+
+        files = write_report(logs, args.report, video=not args.no_video, fps=args.fps, speed=args.speed,
+                             width=args.width, height=args.height, progress=progress)
+        for f in files.values():
+            print(f"wrote {f}")
+    if args.plot:
+        from .plots import plt
+
+        fig = first.plot()
+        fig.savefig(args.plot, dpi=110)
+        plt.close(fig)
+        print(f"wrote {args.plot}")
+    if args.json:
+        payload = {"cse1_version": __version__, "scenario": sc.name, "loop": "gnc",
+                   "seed": sc.seed if args.seed is None else args.seed,
+                   "runs": {g: lg.kpis() for g, lg in logs.items()}}
+        Path(args.json).write_text(json.dumps(_finite_or_none(payload), indent=2) + "\n")
+        print(f"wrote {args.json}")
+    if args.video:
+        from .render import VideoWriter, render_frames
+
+        n = 0
+        with VideoWriter(args.video, fps=args.fps) as w:
+            for frame in render_frames(first.run, fps=args.fps, speed=args.speed, view="chart",
+                                       overlays_at=lambda t, eta: first.overlays_at(t), width=args.width,
                                        height=args.height, inset="chase",
                                        progress="rendering" if progress else None):
                 w.append(frame)
@@ -443,6 +523,16 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--speed", type=float, default=10.0, help="simulated seconds per video second (default 10)")
     rn.add_argument("--width", type=int, default=640, help="video frame width [px]")
     rn.add_argument("--height", type=int, default=480, help="video frame height [px]")
+    rn.add_argument("--loop", choices=("los", "gnc"), default=None,
+                    help="los: planner + LOS autopilot (default); gnc: the full GNC loop on MuJoCo (observer, "
+                         "Bézier, backstepping, allocation; the default with --report)")
+    rn.add_argument("--generator", choices=("pragmatic", "optimal", "slsqp", "both"), default=None,
+                    help="path generator(s) of the GNC loop (default both = pragmatic and optimal side by side)")
+    rn.add_argument("--current", metavar="SPEED,DIR", default=None,
+                    help="GNC loop: a constant current, speed [m/s] and direction it flows towards [deg from North]")
+    rn.add_argument("--report", metavar="DIR", default=None,
+                    help="GNC loop: write the report (ne.png, observer.png, control.png, kpis.md, kpis.json, video.mp4)")
+    rn.add_argument("--no-video", action="store_true", help="with --report: skip the video")
     rn.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
     rn.set_defaults(func=_cmd_run)
 

@@ -1,22 +1,34 @@
-"""The full GNC loop on MuJoCo (a first version): planner -> Bézier -> backstepping on the
-observer's estimates (noise and the thesis' bias) -> allocation -> thrusters -> sensors.
+"""The full GNC loop on MuJoCo: planner -> Bézier -> backstepping on the observer's estimates
+(noise and the thesis' bias) -> allocation -> thrusters -> sensors -> observer.
 
-Asserted on the static evaluation map and on the thesis' give-way encounter: the target is
-reached, the deviation (6.5.2) from the desired position beats the thesis' 0.065 m / 0.21 m
-(Table 6.5.2, which had the true path derivatives mirrored), the observer tracks the true
-position, b_hat finds the bias, tau stays within the thrusters' reach, and the TS is passed
-astern with the give-way safe distance.
+Asserted on the thesis' 6.5 scenario (``gnc_crossing``: static obstacles and the give-way TS)
+with both generators, and on the static evaluation map: the target is reached, the TS is
+passed astern with the give-way safe distance after an alteration to starboard, the deviation
+(6.5.2) beats the thesis' 0.065 m / 0.21 m (Table 6.5.2, whose path derivatives were mirrored),
+the observer tracks the truth, b_hat finds the bias, tau stays within the thrusters' reach;
+the log is checked against independent recomputation (the path at the logged s, the thrust
+matrix, the measurement pattern); dead reckoning in a dropout.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 import pytest
 
 from cse1.errors import ParameterError
-from cse1.gnc import GNCParams, run_gnc
+from cse1.frames import wrap_angle
+from cse1.gnc import GNCParams, compare_generators, run_gnc
+from cse1.vessel import LENGTH
+
+L = LENGTH
+
+
+@functools.lru_cache(maxsize=None)
+def _crossing():
+    return compare_generators("gnc_crossing", ("pragmatic", "optimal"))
 
 
 @functools.lru_cache(maxsize=None)
@@ -24,29 +36,157 @@ def _run(name):
     return run_gnc(name)
 
 
+def _all_track_crossings(log, m=0):
+    """(t, x_t) wherever the OS crosses the track line of TS m, at any distance."""
+    rel = log.run.relative(m)
+    sign = np.sign(rel[:, 1])
+    idx = np.flatnonzero(sign[1:] * sign[:-1] < 0)
+    return [(float(log.t[i + 1]), float(rel[i + 1, 0])) for i in idx]
+
+
+def _hull_touches_obstacle(log, every: int = 5):
+    """The first time [s] CSEI's hull outline (plots.hull_polygon, edges sampled every ~2 cm)
+    is inside an obstructed cell, or None."""
+    from cse1.plots import hull_polygon
+
+    sc = log.scenario
+    dX, dY = sc.cell
+    w = np.linspace(0.0, 1.0, 40)[:, None]
+    for k in range(0, len(log.t), every):
+        poly = hull_polygon(log.eta[k])
+        pts = np.vstack([a + w * (b - a) for a, b in zip(poly[:-1], poly[1:])])
+        i, j = np.floor(pts[:, 0] / dX).astype(int), np.floor(pts[:, 1] / dY).astype(int)
+        ok = (i >= 0) & (i < sc.obstacles.shape[0]) & (j >= 0) & (j < sc.obstacles.shape[1])
+        if sc.obstacles[i[ok], j[ok]].any():
+            return float(log.t[k])
+    return None
+
+
+@pytest.mark.parametrize("generator", ["pragmatic", "optimal"])
+def test_gnc_crossing_end_to_end(generator):
+    log = _crossing()[generator]
+    k = log.kpis()
+    sc = log.scenario
+    assert k["reached"], log.summary()
+    assert k["collisions"] == [] and not k["trapped"], log.summary()
+    assert min(k["min_distance"]) >= sc.safe_distance == pytest.approx(5 * L), log.summary()
+    assert "GW" in set(log.rules[:, 0])
+    # Rule 15: the OS crosses the TS's track only astern of it
+    crossings = _all_track_crossings(log)
+    assert crossings and all(x_t < 0 for _, x_t in crossings), crossings
+    # Fig. 6.5.3: "as the OS detects the moving object on its starboard side, the course is
+    # altered to starboard": the first heading change of more than 5 deg after detection
+    k0 = int(np.flatnonzero(log.rules[:, 0] == "GW")[0])
+    dpsi = wrap_angle(log.eta[k0:, 2] - log.eta[k0, 2])
+    first = int(np.flatnonzero(np.abs(dpsi) > math.radians(5))[0])
+    assert dpsi[first] > 0, "the first alteration after detecting the GW ship is to port"
+    # static obstacles: the hull outline never touches an obstructed cell
+    assert _hull_touches_obstacle(log) is None
+    # Table 6.5.2: the deviation (6.5.2) from the desired position beats the thesis'
+    assert k["mean_deviation"] < 0.065 and k["max_deviation"] < 0.21, log.summary()
+    # the observer on noisy measurements with the 6.5.1 bias
+    ob = k["observer"]
+    assert ob["position_rms"] < 0.05 and ob["heading_rms"] < math.radians(0.5), ob
+    assert max(abs(v) for v in ob["bias_error_final"][:2]) < 0.1, ob
+    # the thrusters reach the commanded tau (almost) always
+    assert k["thrusters"]["infeasible_fraction"] < 0.01, k["thrusters"]
+
+
+def test_generators_compare_as_in_table_6_5_2():
+    logs = _crossing()
+    p, o = (logs[g].kpis() for g in ("pragmatic", "optimal"))
+    # the thesis' findings: the optimal (brute-force) path is shorter and more curved; both
+    # stay below kappa_max = 3 (Table 6.5.1) and near the thesis' 59.4 / 59.3 m
+    assert o["path_length"] < p["path_length"]
+    assert p["max_curvature"] < o["max_curvature"] <= 3.0
+    for k in (p, o):
+        assert 55.0 < k["path_length"] < 66.0, k["path_length"]
+        assert 0.0 < k["generator_time"] < 1e-3
+        assert k["path_build_time"] > 0.0
+    # same seed, same noise: the observer sees the same measurement noise in both runs
+    a, b = logs["pragmatic"], logs["optimal"]
+    n = 100
+    np.testing.assert_allclose(a.y[:n] - a.eta[:n], b.y[:n] - b.eta[:n], atol=1e-12)
+
+
+def test_log_agrees_with_independent_recomputation():
+    log = _crossing()["pragmatic"]
+    n = len(log.t)
+    for a in (log.eta_hat, log.nu_hat, log.b_hat, log.y, log.eta_d, log.tau, log.tau_achieved):
+        assert a.shape == (n, 3)
+    assert log.u.shape == (n, 5) and log.s.shape == (n,) and log.path_index.shape == (n,)
+    # eta_d is the path at the logged s (the controller's reference, before its s update)
+    rng = np.random.default_rng(0)
+    for k in rng.choice(np.flatnonzero(log.path_index >= 0), 50, replace=False):
+        path = log.paths[int(log.path_index[k])][1]
+        np.testing.assert_allclose(log.eta_d[k], path.eta_d(log.s[k]), atol=1e-12)
+    # the allocation's tau is what the actuators give: tau_achieved = B_e u
+    from cse1.allocation import Allocator
+
+    B = Allocator().thrust_matrix
+    np.testing.assert_allclose(log.tau_achieved, log.u @ B.T, atol=1e-9)
+    assert np.all(np.hypot(log.u[:, 0], log.u[:, 1]) <= 1.03 + 1e-9) and np.all(np.abs(log.u[:, 4]) <= 2.629 + 1e-9)
+    # 100 Hz measurements at h = 0.01 s: every sample measured, noise of the stated size
+    assert np.isfinite(log.y).all()
+    e = log.y[:, :2] - log.eta[:, :2]
+    assert 0.18 < e.std() < 0.22
+    assert math.degrees(np.std(wrap_angle(log.y[:, 2] - log.eta[:, 2]))) == pytest.approx(0.5, rel=0.1)
+    # the KPIs by hand
+    dev = np.hypot(*(log.eta[:, :2] - log.eta_d[:, :2]).T)[log.mode == "path"]
+    k = log.kpis()
+    assert k["mean_deviation"] == pytest.approx(dev.mean()) and k["max_deviation"] == pytest.approx(dev.max())
+    assert k["track_length"] == pytest.approx(np.hypot(*np.diff(log.eta[:, :2], axis=0).T).sum())
+    # the generator's paths start at the estimated position when they were made
+    for t0, path, _ in log.paths:
+        k0 = int(round(t0 / log.scenario.h))
+        np.testing.assert_allclose(path.eta_d(0.0)[:2], log.eta_hat[k0, :2], atol=1e-9)
+    # the planner-level log is the same run
+    assert log.run.vessel == "gnc" and log.run.outcome.reached == k["reached"]
+    assert set(k["block_time_per_step"]) == {"observer", "planner", "generator", "controller", "allocation", "physics"}
+    assert k["realtime_factor"] > 1.0
+    # overlays carry the active Bézier path
+    ov = log.overlays_at(100.0)
+    assert ov.path is not None and ov.path.shape[1] == 2 and ov.target_ships
+
+
 def test_evaluation_map_with_observer_noise_and_bias():
     log = _run("evaluation")
     k = log.kpis()
-    assert k["reached"], k
-    assert k["mean_deviation"] < 0.065 and k["max_deviation"] < 0.21, k
-    e = np.hypot(*(log.eta[:, :2] - log.eta_hat[:, :2]).T)
-    assert e[len(e) // 4:].mean() < 0.05
-    assert k["bias_error_final"] < 0.1
-    assert k["infeasible_fraction"] == 0.0
-    # the controller never saw the truth: its tau differs from one computed on the true state
+    assert k["reached"], log.summary()
+    assert k["mean_deviation"] < 0.065 and k["max_deviation"] < 0.21, log.summary()
+    assert k["observer"]["position_rms"] < 0.05
+    assert max(abs(v) for v in k["observer"]["bias_error_final"][:2]) < 0.1
+    assert k["thrusters"]["infeasible_fraction"] == 0.0
+    # the controller never saw the truth
     assert np.max(np.abs(log.eta - log.eta_hat)) > 0.01
 
 
-def test_give_way_encounter_with_the_full_loop():
-    log = _run("give_way")
-    k = log.kpis()
-    assert k["reached"], k
-    assert min(k["min_distance"]) >= log.scenario.safe_distance, k
-    assert "GW" in set(log.rules[:, 0])
+def test_dead_reckoning_through_a_measurement_dropout():
+    params = GNCParams(dropouts=((20.0, 30.0),))
+    log = run_gnc("evaluation", params=params, T_max=40.0)
+    t = log.t
+    gap = (t >= 20.0) & (t < 30.0)
+    assert np.isnan(log.y[gap]).all() and np.isfinite(log.y[~gap]).all()
+    err = np.hypot(*(log.eta[:, :2] - log.eta_hat[:, :2]).T)
+    # without measurements the estimate drifts (dead reckoning on the design model), but stays usable
+    assert err[gap].max() > err[(t >= 10.0) & (t < 20.0)].mean()
+    assert err[gap].max() < 0.3
+    # and converges again once measurements are back
+    assert err[t >= 37.0].max() < 0.1
 
 
 def test_bad_params():
     with pytest.raises(ParameterError, match="bias"):
         GNCParams(bias=(1.0, 2.0))
+    with pytest.raises(ParameterError, match="generator"):
+        GNCParams(generator="fastest")
+    with pytest.raises(ParameterError, match="dropouts"):
+        GNCParams(dropouts=(1.0,))
+    with pytest.raises(ParameterError, match="current"):
+        GNCParams(current=0.1)
+    with pytest.raises(ParameterError, match="update_interval"):
+        GNCParams(update_interval=0.0)
     with pytest.raises(ParameterError, match="scenario"):
         run_gnc(42)
+    with pytest.raises(ParameterError, match="params"):
+        run_gnc("evaluation", params={"bias": (0, 0, 0)})

@@ -353,17 +353,24 @@ def test_demo_quick_writes_json_and_png(tmp_path, capsys):
         assert math.isfinite(zz[key]) and zz[key] > 0
     assert f"advance {tc['advance_m']:.3f} m" in out
     assert str(png) in out and str(js) in out
-    # the head-on encounter of 6.4.2 (quick: its first 120 s)
-    enc = tmp_path / "demo_encounter.png"
-    assert str(enc) in out and enc.stat().st_size > 20_000
-    assert data["encounter_head_on"]["collisions"] == [] and min(data["encounter_head_on"]["min_distance"]) > 2.21
+    # the full GNC loop on gnc_crossing (quick: its first 40 s), both generators
+    kp = data["gnc_crossing"]
+    assert set(kp) == {"pragmatic", "optimal"}
+    for k in kp.values():
+        assert k["time"] == pytest.approx(40.0) and k["collisions"] == [] and k["mean_deviation"] < 0.2
+    for name in ("demo_ne.png", "demo_observer.png", "demo_control.png"):
+        f = tmp_path / name
+        assert str(f) in out and f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and f.stat().st_size > 20_000
+    md = (tmp_path / "demo_kpis.md").read_text()
+    assert "| Path length | m |" in md and "thesis pragmatic" in md
+    assert json.loads((tmp_path / "demo_kpis.json").read_text())["runs"]["optimal"]["generator"] == "optimal"
+    assert "summary: gnc_crossing" in out.splitlines()[-1]
     # the rendered video and still (offscreen MuJoCo)
     from cse1.render import video_frame_count
 
     mp4, still = tmp_path / "demo.mp4", tmp_path / "demo.png"
     assert str(mp4) in out and str(still) in out
-    n = video_frame_count(mp4)
-    assert n > 50 and f"rendered {n} frames" in out
+    assert video_frame_count(mp4) == 11  # 40 s at 20x real time, 5 frames/s: t = 0, 4, ..., 40
     assert still.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
