@@ -34,7 +34,7 @@ demo: setup
 	$(PY) -m cse1 demo --out $(OUT)
 
 test: setup
-	$(PY) -m pytest
+	$(PY) -m pytest -n auto --dist loadgroup
 
 lessons: setup
 	$(VENV)/bin/jupyter lab --notebook-dir=lessons
