@@ -305,13 +305,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _parse_current(text: str):
     """``SPEED,DIRECTION``: speed [m/s], direction the water flows towards [deg from North]."""
-    from .current import Current
     from .errors import ParameterError
 
     try:
         speed, direction = (float(v) for v in text.split(","))
     except ValueError:
         raise ParameterError(f"--current must be SPEED,DIRECTION (m/s, deg towards from North), got {text!r}") from None
+    from .current import Current
+
     return Current(speed=speed, direction=math.radians(direction))
 
 
