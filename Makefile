@@ -50,6 +50,7 @@ bench: setup
 	$(PY) benchmarks/bezier.py
 	$(PY) benchmarks/allocation.py
 	$(PY) benchmarks/pathfollow.py
+	$(PY) benchmarks/gnc.py
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache build *.egg-info
