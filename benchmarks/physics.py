@@ -8,7 +8,9 @@ All rates are measured in this one run, on the same model (CSEI, RK4, dt = 0.01 
 * callback  - ``mujoco.mj_step`` with cse1's hydrodynamics installed (the physics cost);
 * numpy cb  - the same physics written the obvious way, with the App. A matrices of
               :mod:`cse1.vessel` and ``numpy.linalg.solve`` per call (for comparison);
-* Simulator - ``cse1.Simulator.step(tau, u)``, the public API with its input checks.
+* Simulator - ``cse1.Simulator.step(tau, u)``, the public API with its input checks;
+* current   - ``mujoco.mj_step`` with the hydrodynamics in a constant ocean current
+              (:class:`cse1.current.Current`), and in a slowly varying (Gauss-Markov) one.
 
 The ratios are bare / other (how many times slower than a bare step).
 """
@@ -24,6 +26,7 @@ import mujoco
 import numpy as np
 
 import cse1
+from cse1.current import Current
 from cse1.vessel import added_mass_matrix, coriolis_added_mass, coriolis_matrix, damping_matrix, mass_matrix, rotation
 
 
@@ -70,10 +73,12 @@ def main(argv=None) -> dict:
     hydro = cse1.Simulator()
     api = cse1.Simulator()
     numpy_sim = cse1.Simulator(hydrodynamics=False)
-    for s in (bare, hydro, api, numpy_sim):
+    in_current = cse1.Simulator(current=Current(speed=0.05, direction=1.0))
+    in_gm = cse1.Simulator(current=Current(speed=0.05, direction=1.0, speed_std=0.01, direction_std=0.2))
+    for s in (bare, hydro, api, numpy_sim, in_current, in_gm):
         s.reset(nu=nu0)
     u = np.array([0.5, 0.1, 0.5, -0.1, 0.3])
-    for s in (bare, hydro, numpy_sim):
+    for s in (bare, hydro, numpy_sim, in_current, in_gm):
         s.data.ctrl[:] = u
 
     def run_bare(k):
@@ -86,6 +91,14 @@ def main(argv=None) -> dict:
         with hydro.hydrodynamics_installed():
             for _ in range(k):
                 step(m, d)
+
+    def raw(sim):
+        def run(k):
+            m, d, step = sim.model, sim.data, mujoco.mj_step
+            with sim.hydrodynamics_installed():
+                for _ in range(k):
+                    step(m, d)
+        return run
 
     np_cb = _numpy_callback(numpy_sim)
 
@@ -107,8 +120,10 @@ def main(argv=None) -> dict:
             step(tau=tau, u=u)
 
     # interleave the measurements so that machine load affects all alike
-    rates = {"bare": 0.0, "callback": 0.0, "numpy_callback": 0.0, "simulator_step": 0.0}
-    fns = {"bare": run_bare, "callback": run_cb, "numpy_callback": run_numpy, "simulator_step": run_api}
+    rates = {"bare": 0.0, "callback": 0.0, "numpy_callback": 0.0, "simulator_step": 0.0,
+             "callback_current": 0.0, "callback_varying_current": 0.0}
+    fns = {"bare": run_bare, "callback": run_cb, "numpy_callback": run_numpy, "simulator_step": run_api,
+           "callback_current": raw(in_current), "callback_varying_current": raw(in_gm)}
     for fn in fns.values():  # warm-up
         fn(200)
     for _ in range(3):
@@ -130,6 +145,8 @@ def main(argv=None) -> dict:
         ("callback", "mj_step + cse1 hydrodynamics"),
         ("numpy_callback", "mj_step + plain numpy callback"),
         ("simulator_step", "cse1.Simulator.step(tau, u)"),
+        ("callback_current", "mj_step + hydro, current"),
+        ("callback_varying_current", "mj_step + hydro, GM current"),
     ):
         r = rates[key]
         print(f"  {label:<30}{r:10.0f} steps/s   = 1/{rates['bare'] / r:.1f} of bare")

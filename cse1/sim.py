@@ -27,6 +27,50 @@ lagged acceleration, no filter, stable for any added-mass ratio (Y_vdot is 70 % 
 With MuJoCo's RK4 the callback runs at every stage, so the physics is RK4 of (3.1.5) itself.
 MuJoCo's rigid-body Coriolis is not added twice: only the added-mass part C_A enters tau_h.
 
+Ocean currents
+--------------
+With a :class:`cse1.current.Current` (``Simulator(current=...)``, :meth:`Simulator.set_current`)
+the water moves with v_c^n(t) = V_c [cos beta_c, sin beta_c] in {n}; in {b} it is
+nu_c = R(psi)^T [v_c^n; 0] and the velocity through the water is nu_r = nu - nu_c (3.1.2). The
+rigid body moves with the absolute velocity and the hydrodynamics act on the relative one
+(Fossen 2021, ch. 10):
+
+    M_RB nu_dot + C_RB(nu) nu + M_A nu_r_dot + C_A(nu_r) nu_r + D(nu_r) nu_r = tau       (1)
+
+    nu_r_dot = nu_dot - nu_c_dot,   nu_c_dot = [r v_c, -r u_c, 0]^T + R(psi)^T [dv_c^n/dt; 0]
+
+The thesis writes (3.1.1b), in 3DOF M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r = tau. Both forms
+are the same for a current constant in {n}, for CSEI and for any x_g: the rigid-body Coriolis
+force of (A.2), C_RB(nu) nu = [-m (x_g r + v) r, m u r, m x_g u r]^T, is one vector whatever the
+parametrisation of C_RB (the skew (A.2) form or Fossen's linear-velocity-independent
+m [[0, -r, -x_g r], [r, 0, 0], [x_g r, 0, 0]] give the same product), and it is affine in
+(u, v) at fixed r, so C_RB(nu) nu - C_RB(nu_r) nu_r = m [-v_c r, u_c r, x_g u_c r]^T, which is
+exactly -M_RB [r v_c, -r u_c, 0]^T. Hence, identically,
+
+    M_RB nu_dot + C_RB(nu) nu = M_RB nu_r_dot + C_RB(nu_r) nu_r + M_RB R(psi)^T [dv_c^n/dt; 0]
+
+and (1) is
+
+    M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r = tau - M_RB R(psi)^T [dv_c^n/dt; 0]         (2)
+
+Numerically (tests/test_current.py) the two forms give the same acceleration to 2e-16 m/s^2
+with a constant current, and differ by exactly M^-1 M_RB R^T dv_c^n/dt when it varies: the
+thesis form also drags the rigid body with the water's acceleration. cse1 uses (1) (= (2)).
+The parametrisation would matter only if C_RB(.) were evaluated at one velocity and multiplied
+by another.
+
+The callback solves (2) for nu_r_dot* (the scalar maths above with u - u_c, v - v_c in place of
+u, v, plus the force -M_RB R^T dv_c^n/dt for a varying current) and adds
+
+    tau_h = -M_A nu_r_dot* - C_A(nu_r) nu_r - D(nu_r) nu_r,
+
+so MuJoCo's M_RB nu_dot + C_RB(nu) nu = tau_total + tau_h is (1) with nu_dot = nu_r_dot* +
+nu_c_dot: exact, as without a current. A varying current is evaluated at ``d.time``, which
+MuJoCo 4.0.1's RK4 sets to each stage's time (t, t + h/2, t + h/2, t + h; checked by a test).
+Without a current (None, or a constant one of speed 0) the callback is the one above, untouched:
+same speed, same bits. With a current of speed 0 that is "varying" (zero speed bounds), the
+current callback runs and gives the same bits too (x - 0.0 = x).
+
 Callbacks are process-global
 ----------------------------
 ``mujoco.set_mjcb_passive`` holds one function for the whole process, and MuJoCo also calls it
@@ -54,6 +98,7 @@ from typing import Callable
 import mujoco
 import numpy as np
 
+from .current import Current
 from .errors import (
     ModelError,
     ModelNotFoundError,
@@ -262,12 +307,13 @@ _lock = threading.RLock()
 class _Installed:
     """Context manager: ``mjcb_passive`` = ``handler`` inside, the previous callback after."""
 
-    __slots__ = ("handler", "chain", "previous")
+    __slots__ = ("chain", "entered", "handler", "previous")
 
     def __init__(self, handler, chain: list) -> None:
         self.handler = handler
         self.chain = chain  # the handler hands foreign MjData over to chain[0]
         self.previous = None
+        self.entered = False
 
     def __enter__(self):
         _lock.acquire()
@@ -275,6 +321,7 @@ class _Installed:
             self.previous = mujoco.get_mjcb_passive()
             self.chain[0] = self.previous
             mujoco.set_mjcb_passive(self.handler)
+            self.entered = True
         except BaseException:
             _lock.release()
             raise
@@ -286,7 +333,15 @@ class _Installed:
         finally:
             self.previous = None
             self.chain[0] = None
+            self.entered = False
             _lock.release()
+
+    def swap(self, handler) -> None:
+        """Use ``handler`` from now on (at once if installed: inside a ``with`` block)."""
+        with _lock:
+            self.handler = handler
+            if self.entered:
+                mujoco.set_mjcb_passive(handler)
 
 
 def _hand_over(chain: list, m, d) -> None:
@@ -433,6 +488,166 @@ def _make_hydro_handler(
     return handler
 
 
+def _make_current_hydro_handler(
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    ctrl: np.ndarray,
+    qfrc_applied: np.ndarray,
+    qfrc_passive: np.ndarray,
+    xfrc_hull: np.ndarray,
+    xipos_hull: np.ndarray,
+    xpos_hull: np.ndarray,
+    dofs: tuple[int, int, int],
+    act_ids: tuple[int, ...],
+    b_e: np.ndarray,
+    clamp: np.ndarray,
+    tau_user: list,
+    p: VesselParams,
+    address: int,
+    chain: list,
+    current: Current,
+) -> Callable[[object, object], None]:
+    """The callback of :func:`_make_hydro_handler` in a current (see "Ocean currents" above).
+
+    The same scalar maths on the relative velocity nu_r = nu - nu_c: it solves (2) of the module
+    docstring for nu_r_dot* and adds tau_h = tau - M_A nu_r_dot* - C_A(nu_r) nu_r - D(nu_r) nu_r.
+    A varying current is evaluated at ``d.time``, which MuJoCo's RK4 sets to each stage's time
+    (t, t + h/2, t + h/2, t + h). With nu_c = 0 every operation reduces to the one of the
+    callback without a current (x - 0.0 = x), so the physics is bit-for-bit the same.
+    """
+    ix, iy, ipsi = dofs
+    M = mass_matrix(p)
+    Minv = np.linalg.inv(M)
+    m11 = float(M[0, 0])
+    i11 = 1.0 / m11
+    i22, i23, i32, i33 = (float(Minv[1, 1]), float(Minv[1, 2]), float(Minv[2, 1]), float(Minv[2, 2]))
+    a11, a22, a23, a32, a33 = -p.X_udot, -p.Y_vdot, -p.Y_rdot, -p.N_vdot, -p.N_rdot
+    m22 = float(M[1, 1])
+    m23 = float(M[1, 2])
+    Xud, Yvd, Yrd = p.X_udot, p.Y_vdot, p.Y_rdot
+    # M_RB of (A.1), for the force M_RB R^T dv_c^n/dt of a current that varies in {n}
+    mass, mxg = p.m, p.m * p.x_g
+    Xu, Xuu, Xuuu = p.X_u, p.X_uu, p.X_uuu
+    Yv, Yvv, Yrv, Yvvv = p.Y_v, p.Y_vv, p.Y_rv, p.Y_vvv
+    Yr, Yvr, Yrr, Yrrr = p.Y_r, p.Y_vr, p.Y_rr, p.Y_rrr
+    Nv, Nvv, Nrv, Nvvv = p.N_v, p.N_vv, p.N_rv, p.N_vvv
+    Nr, Nvr, Nrr, Nrrr = p.N_r, p.N_vr, p.N_rr, p.N_rrr
+    bX = [float(x) for x in b_e[0]]
+    bY = [float(x) for x in b_e[1]]
+    bN = [float(x) for x in b_e[2]]
+    lo = [float(x) for x in clamp[:, 0]]
+    hi = [float(x) for x in clamp[:, 1]]
+    acts = tuple(zip(act_ids, bX, bY, bN, lo, hi))
+    cos, sin, fabs = math.cos, math.sin, math.fabs
+    varying = current.varying
+    sample = current.sample
+    cvn, cve, _, _ = current.sample(0.0)
+
+    def handler(m, d) -> None:
+        if d._address != address:
+            return _hand_over(chain, m, d)
+        psi = qpos[ipsi]
+        c = cos(psi)
+        s = sin(psi)
+        qv = qvel.tolist()
+        xd = qv[ix]
+        yd = qv[iy]
+        r = qv[ipsi]
+        u = c * xd + s * yd
+        v = -s * xd + c * yd
+        # the current in {b} (3.1.2); "+ 0.0" turns a -0.0 into 0.0 so that u - uc is u exactly
+        if varying:
+            vn, ve, an, ae = sample(d.time)
+        else:
+            vn, ve = cvn, cve
+        uc = c * vn + s * ve + 0.0
+        vc = -s * vn + c * ve + 0.0
+        ur = u - uc
+        vr = v - vc
+        tX, tY, tN = tau_user
+        X, Y, N = tX, tY, tN
+        cl = ctrl.tolist()
+        for k, fx, fy, fn, lo_k, hi_k in acts:
+            f = cl[k]
+            if f < lo_k:
+                f = lo_k
+            elif f > hi_k:
+                f = hi_k
+            if f:
+                X += fx * f
+                Y += fy * f
+                N += fn * f
+        qa = qfrc_applied.tolist()
+        ax, ay = qa[ix], qa[iy]
+        if ax or ay:
+            X += c * ax + s * ay
+            Y += -s * ax + c * ay
+        N += qa[ipsi]
+        xf = xfrc_hull.tolist()
+        if xf[0] or xf[1] or xf[5]:
+            fn_, fe = xf[0], -xf[1]
+            ci, co = xipos_hull.tolist(), xpos_hull.tolist()
+            rn, re = ci[0] - co[0], co[1] - ci[1]
+            X += c * fn_ + s * fe
+            Y += -s * fn_ + c * fe
+            N += -xf[5] + rn * fe - re * fn_
+        # D(nu_r) nu_r, (A.3)-(A.4)
+        au = fabs(ur)
+        av = fabs(vr)
+        ar = fabs(r)
+        d11 = -Xu - Xuu * au - Xuuu * ur * ur
+        d22 = -Yv - Yvv * av - Yrv * ar - Yvvv * vr * vr
+        d23 = -Yr - Yvr * av - Yrr * ar - Yrrr * r * r
+        d32 = -Nv - Nvv * av - Nrv * ar - Nvvv * vr * vr
+        d33 = -Nr - Nvr * av - Nrr * ar - Nrrr * r * r
+        Du = d11 * ur
+        Dv = d22 * vr + d23 * r
+        Dr = d32 * vr + d33 * r
+        # C(nu_r) nu_r, (A.2)
+        c13 = -(m23 * r + m22 * vr)
+        c23 = m11 * ur
+        Cu = c13 * r
+        Cv = c23 * r
+        Cr = -c13 * ur - c23 * vr
+        # relative acceleration from (2): M nu_r_dot = tau - M_RB R^T dv_c/dt - C(nu_r) nu_r - D(nu_r) nu_r
+        n1 = X - Cu - Du
+        n2 = Y - Cv - Dv
+        n3 = N - Cr - Dr
+        if varying:
+            fa = c * an + s * ae + 0.0  # R^T dv_c^n/dt in {b}
+            fb = -s * an + c * ae + 0.0
+            n1 -= mass * fa
+            n2 -= mass * fb
+            n3 -= mxg * fb
+        ud = i11 * n1
+        vd = i22 * n2 + i23 * n3
+        rd = i32 * n2 + i33 * n3
+        # C_A(nu_r) nu_r
+        c13a = Yrd * r + Yvd * vr
+        c23a = -Xud * ur
+        CAu = c13a * r
+        CAv = c23a * r
+        CAr = -c13a * ur - c23a * vr
+        # tau_h = tau - M_A nu_r_dot - C_A(nu_r) nu_r - D(nu_r) nu_r in {b}, then R(psi) (.)
+        hx = tX - a11 * ud - CAu - Du
+        hy = tY - (a22 * vd + a23 * rd) - CAv - Dv
+        hn = tN - (a32 * vd + a33 * rd) - CAr - Dr
+        qfrc_passive[ix] += c * hx - s * hy
+        qfrc_passive[iy] += s * hx + c * hy
+        qfrc_passive[ipsi] += hn
+
+    return handler
+
+
+def _current_arg(current) -> Current:
+    """``current`` as a :class:`Current` (None = none), or raise ParameterError."""
+    if current is None:
+        return Current()
+    if not isinstance(current, Current):
+        raise ParameterError(f"current must be a cse1.current.Current or None, got {current!r}")
+    return current
+
+
 def _make_tau_handler(qpos, qfrc_passive, dofs, tau_user: list, address: int, chain: list):
     """Callback of a simulator without hydrodynamics: only R(psi) tau, tau held in {b}."""
     ix, iy, ipsi = dofs
@@ -504,6 +719,11 @@ class Simulator:
         path or None as ``model``, the model is loaded with that many; a given ``MjModel`` must
         have exactly that many. None (default): whatever the model has (none in the bundled
         MJCF). Place them with :meth:`set_target_ships`; they never act on the own ship.
+    current : cse1.current.Current or None
+        Ocean current (thesis (3.1.1b)-(3.1.2)): the hydrodynamics act on the velocity relative
+        to the water, nu_r = nu - nu_c. None (default) = no current, the physics of (3.1.5)
+        exactly. See :attr:`current`, :meth:`set_current`, :attr:`nu_r` and the module docstring.
+        Needs ``hydrodynamics=True``.
 
     Notes
     -----
@@ -523,6 +743,7 @@ class Simulator:
         hydrodynamics: bool = True,
         integrator: str = "RK4",
         target_ships: int | None = None,
+        current: Current | None = None,
     ) -> None:
         if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating)):
             raise ParameterError(f"dt must be a number of seconds, got {dt!r}")
@@ -578,17 +799,22 @@ class Simulator:
         self._warnings0 = 0
         self._closed = False
         self.hydrodynamics = bool(hydrodynamics)
+        self._current = _current_arg(current)
+        if not self.hydrodynamics and not self._current.is_zero:
+            raise ParameterError(
+                f"a current ({self._current!r}) needs the water: this Simulator was made with hydrodynamics=False"
+            )
         if self.hydrodynamics:
             clamp = np.array(m.actuator_ctrlrange, dtype=float)
             if m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CLAMPCTRL:
                 clamp[:] = [-np.inf, np.inf]
             chain: list = [None]
-            handler = _make_hydro_handler(
+            self._hydro_args = (
                 d.qpos, d.qvel, d.ctrl, d.qfrc_applied, d.qfrc_passive,
                 d.xfrc_applied[self._hull], d.xipos[self._hull], d.xpos[self._hull], self._dofs, self._act_ids, self._b_e, clamp, self._tau_user, self.params,
                 d._address, chain,
             )
-            self._installed = _Installed(handler, chain)
+            self._installed = _Installed(self._hydro_handler(self._current), chain)
         else:
             self._installed = None
         # without hydrodynamics, a light callback still applies the direct force tau
@@ -597,6 +823,41 @@ class Simulator:
             _make_tau_handler(d.qpos, d.qfrc_passive, self._dofs, self._tau_user, d._address, chain2), chain2
         )
         self.reset()
+
+    # ---------------------------------------------------------------- the current
+    def _hydro_handler(self, current: Current):
+        """The callback for ``current``: the plain one without a current (the fast path)."""
+        if current.is_zero:
+            return _make_hydro_handler(*self._hydro_args)
+        return _make_current_hydro_handler(*self._hydro_args, current)
+
+    @property
+    def current(self) -> Current:
+        """The ocean current (:class:`cse1.current.Current`; ``Current()`` = none) acting on the hull."""
+        return self._current
+
+    def set_current(self, current: Current | None) -> None:
+        """Use ``current`` (None = no current) from now on; the state is kept.
+
+        A varying current is a function of the simulation time (:attr:`time`, which
+        :meth:`reset` sets to 0). Inside ``with sim.hydrodynamics_installed():`` it takes effect
+        at once.
+        """
+        self._check_open()
+        cur = _current_arg(current)
+        if self._installed is None:
+            if not cur.is_zero:
+                raise ParameterError(
+                    f"a current ({cur!r}) needs the water: this Simulator was made with hydrodynamics=False"
+                )
+        else:
+            self._installed.swap(self._hydro_handler(cur))
+        self._current = cur
+
+    @property
+    def nu_r(self) -> np.ndarray:
+        """Velocity relative to the water, nu_r = nu - nu_c (3.1.2) [m/s, m/s, rad/s] in {b}, now."""
+        return self.nu - self._current.velocity_body(self.time, float(self.eta[2]))
 
     # ---------------------------------------------------------------- model checks and set-up
     @staticmethod
@@ -710,7 +971,10 @@ class Simulator:
 
     @property
     def nu(self) -> np.ndarray:
-        """Body velocity [u m/s, v m/s, r rad/s] in {b} (x forward, y starboard)."""
+        """Body velocity [u m/s, v m/s, r rad/s] in {b} (x forward, y starboard), over ground.
+
+        In a current the velocity through the water is :attr:`nu_r`.
+        """
         eta = self.eta
         return rotation(eta[2]).T @ self.eta_dot
 
