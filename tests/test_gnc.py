@@ -161,6 +161,39 @@ def test_evaluation_map_with_observer_noise_and_bias():
     assert np.max(np.abs(log.eta - log.eta_hat)) > 0.01
 
 
+def test_a_current_is_taken_up_by_the_bias_estimate():
+    # 3.1.2 in the physics (nu_r = nu - nu_c), unknown to the controller: b_hat must absorb the
+    # current's force on the still-water model, f_b = C_A(nu)nu + D(nu)nu - C_A(nu_r)nu_r
+    # - D(nu_r)nu_r + M_A nu_c_dot (in {b}), computed here from the logged true states with
+    # cse1.vessel's App. A matrices; b_hat is compared with the run without the current
+    from cse1.current import Current
+    from cse1.vessel import VesselParams, added_mass_matrix, coriolis_added_mass, damping_matrix, rotation
+
+    cur = Current(speed=0.05, direction=math.pi)  # 5 cm/s flowing South
+    log = run_gnc("evaluation", params=GNCParams(current=cur), T_max=150.0)
+    base = _run("evaluation")
+    k = log.kpis()
+    assert k["mean_deviation"] < 0.065 and k["max_deviation"] < 0.21, log.summary()
+    assert k["thrusters"]["infeasible_fraction"] < 0.01
+    late, late0 = log.t >= 75.0, (base.t >= 75.0) & (base.t <= 150.0)
+    db = log.b_hat[late].mean(axis=0) - base.b_hat[late0].mean(axis=0)
+    p = VesselParams()
+    MA = added_mass_matrix(p)
+    vc = np.array([*cur.velocity_ne(), 0.0])
+    f = []
+    for eta, nu in zip(log.eta[late][::10], log.nu[late][::10]):
+        R = rotation(eta[2])
+        nuc = R.T @ vc
+        nur = nu - nuc
+        nucdot = np.array([nu[2] * nuc[1], -nu[2] * nuc[0], 0.0])
+        fb = (coriolis_added_mass(nu, p) @ nu + damping_matrix(nu, p) @ nu
+              - coriolis_added_mass(nur, p) @ nur - damping_matrix(nur, p) @ nur + MA @ nucdot)
+        f.append(R @ fb)
+    f = np.mean(f, axis=0)
+    assert f[0] < -0.04  # the current pushes the boat South
+    np.testing.assert_allclose(db, f, atol=0.01)
+
+
 def test_dead_reckoning_through_a_measurement_dropout():
     params = GNCParams(dropouts=((20.0, 30.0),))
     log = run_gnc("evaluation", params=params, T_max=40.0)

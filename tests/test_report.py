@@ -107,10 +107,22 @@ def test_cli_run_gnc_report(tmp_path, capsys):
     assert data["loop"] == "gnc" and list(data["runs"]) == ["pragmatic"]
 
 
+def test_cli_run_gnc_with_a_current(tmp_path, capsys):
+    js = tmp_path / "k.json"
+    assert main(["run", "evaluation", "--loop", "gnc", "--generator", "pragmatic", "--current", "0.03,90",
+                 "--T-max", "3", "--no-progress", "--json", str(js)]) == 0
+    assert json.loads(js.read_text())["runs"]["pragmatic"]["time"] == pytest.approx(3.0)
+    from cse1.cli import _parse_current
+
+    c = _parse_current("0.03,90")
+    np.testing.assert_allclose(c.velocity_ne(), (0.0, 0.03), atol=1e-15)  # flowing East
+
+
 @pytest.mark.parametrize("argv,msg", [
     (["run", "head_on", "--loop", "los", "--report", "x"], "--report needs the full GNC loop"),
     (["run", "head_on", "--generator", "optimal"], "--generator and --current belong"),
     (["run", "head_on", "--loop", "gnc", "--current", "fast"], "--current must be SPEED,DIRECTION"),
+    (["run", "head_on", "--loop", "gnc", "--current=-1,0"], "speed"),
 ])
 def test_cli_run_gnc_bad_input(argv, msg, capsys):
     assert main(argv) == 2
