@@ -82,7 +82,7 @@ class GNCParams:
         Path generator (:data:`GENERATORS`; Table 6.5.1).
     follow : PathFollowParams
         Speed, ramp, gains and path-generator parameters (``follow.bezier``; its ``method`` is
-        replaced by ``generator``).
+        replaced by ``generator``, its ``dt`` by the scenario's step h).
     observer : ObserverGains
     planner : PlannerParams or None
         Default: from the scenario (speed, acceptance, detection radius).
