@@ -34,7 +34,7 @@ demo: setup
 	$(PY) -m cse1 demo --out $(OUT)
 
 test: setup
-	$(PY) -m pytest -n auto --dist loadgroup
+	$(PY) -m pytest -n auto --dist loadgroup --durations=20
 
 lessons: setup
 	$(VENV)/bin/jupyter lab --notebook-dir=lessons
