@@ -1199,10 +1199,16 @@ class BezierPath:
         return path
 
     def _merge(self, W: np.ndarray) -> np.ndarray:
+        """Drop WPs closer than min_leg to the previous one kept; the start and the last WP (the
+        goal) stay: a kept WP too close to the goal gives way to it (a lone start and goal
+        closer than min_leg leave one point: the caller raises)."""
         keep = [W[0]]
         for p in W[1:]:
             if math.hypot(*(p - keep[-1])) >= self.params.min_leg:
                 keep.append(p)
+        last = W[-1]
+        if len(keep) > 1 and keep[-1] is not last:
+            keep[-1] = last
         return np.array(keep)
 
     def add_waypoint(self, wp, *, next_wp=None, zeta: float | None = None, next_zeta: float | None = None,

@@ -39,11 +39,11 @@ from .backstepping import DesignModel, ManeuveringController
 from .bezier import BezierPath
 from .colregs import ColregsParams
 from .errors import Cse1Error, ParameterError
-from .observer import GNSSCompass, ObserverGains, PassiveObserver
+from .observer import GNSSCompass, ObserverGains, PassiveObserver, gain_conditions
 from .pathfollow import PathFollowParams, speed_function
 from .planner import PlannerParams, RecedingHorizonPlanner
 
-__all__ = ["GENERATORS", "GNCParams", "GNCLog", "compare_generators", "run_gnc"]
+__all__ = ["GENERATORS", "GNCParams", "GNCLog", "compare_generators", "deviation_kpis", "run_gnc"]
 
 #: Path generators by name -> :class:`cse1.bezier.BezierParams` ``method``.
 GENERATORS = {"pragmatic": "pragmatic", "optimal": "brute", "slsqp": "slsqp"}
@@ -59,6 +59,33 @@ THESIS_TABLE_6_5_2 = {
 }
 
 BLOCKS = ("observer", "planner", "generator", "controller", "allocation", "physics")
+
+
+def deviation_kpis(p, p_d, following) -> tuple[float, float]:
+    """The deviation KPIs (6.5.2): mean and max of |p_d,k - p_k| [m] over the samples k where a
+    path is followed (``following`` True and p_d finite).
+
+    Parameters
+    ----------
+    p, p_d : (n, 2) arrays  [m]
+        Positions of the OS and desired positions on the path, in {n}.
+    following : (n,) bool array
+
+    Returns
+    -------
+    (mean, max) : floats; (nan, nan) when no sample counts.
+    """
+    p = np.asarray(p, dtype=float)
+    p_d = np.asarray(p_d, dtype=float)
+    f = np.asarray(following, dtype=bool)
+    if p.ndim != 2 or p.shape[1] != 2 or p_d.shape != p.shape or f.shape != (p.shape[0],):
+        raise ParameterError(f"need p, p_d of shape (n, 2) and following of shape (n,), got {p.shape}, "
+                             f"{p_d.shape}, {f.shape}")
+    d = np.hypot(p_d[:, 0] - p[:, 0], p_d[:, 1] - p[:, 1])
+    use = f & np.isfinite(d)
+    if not use.any():
+        return math.nan, math.nan
+    return float(d[use].mean()), float(d[use].max())
 
 
 @dataclass(frozen=True)
@@ -80,10 +107,20 @@ class GNCParams:
         Planner period.
     generator : {"pragmatic", "optimal", "slsqp"}
         Path generator (:data:`GENERATORS`; Table 6.5.1).
+    min_leg : float, default 1.0  [m]
+        WPs closer than this to the previous one (the boat's position first) are merged before
+        a path is made (``BezierParams.min_leg``; the goal is always kept). The straight-line
+        hybrid A* sometimes puts a WP on a cell edge and the next at a cell centre centimetres
+        away, and the septic segment between them turns with a curvature of 10 1/m or more:
+        the speed law then slows the boat to a crawl.
     follow : PathFollowParams
         Speed, ramp, gains and path-generator parameters (``follow.bezier``; its ``method`` is
         replaced by ``generator``, its ``dt`` by the scenario's step h).
     observer : ObserverGains
+    check_observer : bool, default True
+        Refuse observer gains that violate the stability conditions of 5.1 (ParameterError when
+        the parameters are made). False runs them anyway, e.g. the thesis' gains
+        (``ObserverGains.thesis()``, which fail two of them) to see what happens.
     planner : PlannerParams or None
         Default: from the scenario (speed, acceptance, detection radius).
     """
@@ -96,8 +133,10 @@ class GNCParams:
     dropouts: tuple = ()
     update_interval: float = 0.5
     generator: str = "pragmatic"
+    min_leg: float = 1.0
     follow: PathFollowParams = field(default_factory=PathFollowParams)
     observer: ObserverGains = field(default_factory=ObserverGains)
+    check_observer: bool = True
     planner: PlannerParams | None = None
 
     def __post_init__(self) -> None:
@@ -109,11 +148,17 @@ class GNCParams:
         object.__setattr__(self, "measurement_rate", checks.positive(self.measurement_rate, "measurement_rate", "Hz"))
         object.__setattr__(self, "sigma_position", checks.non_negative(self.sigma_position, "sigma_position", "m"))
         object.__setattr__(self, "sigma_heading", checks.non_negative(self.sigma_heading, "sigma_heading", "rad"))
+        object.__setattr__(self, "min_leg", checks.positive(self.min_leg, "GNCParams.min_leg", "m"))
         if self.generator not in GENERATORS:
             raise ParameterError(f"GNCParams.generator must be one of {tuple(GENERATORS)}, got {self.generator!r}")
         for name, cls in (("follow", PathFollowParams), ("observer", ObserverGains)):
             if not isinstance(getattr(self, name), cls):
                 raise ParameterError(f"GNCParams.{name} must be a {cls.__name__}, got {getattr(self, name)!r}")
+        if self.check_observer:
+            bad = [k for k, ok in gain_conditions(self.observer).items() if not ok]
+            if bad:
+                raise ParameterError(f"GNCParams.observer violates the stability conditions of 5.1: {bad} "
+                                     "(check_observer=False runs it anyway)")
         if self.planner is not None and not isinstance(self.planner, PlannerParams):
             raise ParameterError(f"GNCParams.planner must be a PlannerParams or None, got {self.planner!r}")
         if self.current is not None and not callable(getattr(self.current, "velocity_ne", None)):
@@ -297,9 +342,8 @@ class GNCLog:
     def kpis(self) -> dict:
         """Table 6.5.2 (path length, generator time, max curvature, mean/max deviation (6.5.2))
         plus the planner outcome, observer errors, thruster usage and speed, as plain types."""
-        dev = self.deviation()
+        mean_dev, max_dev = deviation_kpis(self.eta[:, :2], self.eta_d[:, :2], self.mode == "path")
         o = self.run.outcome
-        follow = np.isfinite(dev)
         wall_loop = sum(self.block_time.values()) * len(self.t)
         return {
             "generator": self.generator,
@@ -308,8 +352,8 @@ class GNCLog:
             "path_length": self.path_length(),
             "generator_time": self.generator_time(),
             "max_curvature": self.max_curvature(),
-            "mean_deviation": float(np.nanmean(dev)) if follow.any() else math.nan,
-            "max_deviation": float(np.nanmax(dev)) if follow.any() else math.nan,
+            "mean_deviation": mean_dev,
+            "max_deviation": max_dev,
             "track_length": float(o.path_length),
             "min_distance": list(o.min_distance),
             "safe_distance": float(self.scenario.safe_distance),
@@ -413,7 +457,7 @@ def run_gnc(scenario, *, params: GNCParams | None = None, seed: int | None = Non
         scenario = scenario.replace(seed=seed)
     h = scenario.h
     F = G.follow
-    bez = F.bezier.replace(method=GENERATORS[G.generator])
+    bez = F.bezier.replace(method=GENERATORS[G.generator], min_leg=max(F.bezier.min_leg, G.min_leg))
     planner_params = _planner_params(scenario, G)
     world = scenario.world()
     rhp = RecedingHorizonPlanner(scenario.obstacles, scenario.cell, scenario.goal, planner_params)
@@ -422,7 +466,7 @@ def run_gnc(scenario, *, params: GNCParams | None = None, seed: int | None = Non
     sim.reset(eta=scenario.start)
     alloc = Allocator(limits=sim.limits, params=F.allocation)
     sens = GNSSCompass(G.sigma_position, G.sigma_heading, G.measurement_rate, dropouts=G.dropouts, seed=scenario.seed)
-    obs = PassiveObserver(gains=G.observer, eta0=scenario.start)
+    obs = PassiveObserver(gains=G.observer, eta0=scenario.start, check=False)  # checked by GNCParams
     bias = np.array(G.bias)
     model = DesignModel.from_vessel(U=F.design_speed)
     T_end = scenario.T_max if T_max is None else checks.positive(T_max, "T_max", "s")

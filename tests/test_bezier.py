@@ -599,3 +599,21 @@ def test_bad_inputs_raise_cse1_errors():
     occ[1, 1] = True
     with pytest.raises(ParameterError, match="zeta"):
         BezierPath.from_waypoints([[1.5, 0.5], [4.5, 11.5]], occupancy=occ, cell=(3.0, 3.0))
+
+
+def test_merging_close_waypoints_keeps_the_goal_and_the_curvature_bounded():
+    # WPs of a straight-line hybrid A* replan (gnc_crossing with 0.5 m GNSS noise): cell-edge and
+    # cell-centre WPs 0.23-0.66 m apart make septic segments with a curvature of 13 1/m
+    w = np.array([[34.72, 25.52], [35.85, 24.0], [36.0, 23.82], [38.56, 21.0], [39.0, 20.51], [41.27, 18.0],
+                  [41.42, 15.0], [39.2, 12.0], [39.0, 11.73], [36.97, 9.0], [37.12, 6.0], [39.0, 3.92],
+                  [40.5, 1.5]])
+    tight = BezierPath.from_waypoints(w, -0.93, on_infeasible="relax")
+    merged = BezierPath.from_waypoints(w, -0.93, on_infeasible="relax", min_leg=1.0)
+    assert tight.max_curvature()[0] > 3.0 > merged.max_curvature()[0]
+    legs = np.hypot(*np.diff(merged.waypoints, axis=0).T)
+    assert legs.min() >= 1.0
+    np.testing.assert_array_equal(merged.waypoints[-1], w[-1])  # the goal stays
+    np.testing.assert_array_equal(merged.waypoints[0], w[0])    # and so does the start
+    # a WP kept just before the goal but within min_leg of it gives way to the goal
+    p = BezierPath.from_waypoints([[0.0, 0.0], [3.0, 0.0], [6.0, 0.0], [6.3, 0.2]], 0.0, min_leg=0.5)
+    np.testing.assert_array_equal(p.waypoints, [[0.0, 0.0], [3.0, 0.0], [6.3, 0.2]])

@@ -20,7 +20,8 @@ import pytest
 
 from cse1.errors import ParameterError
 from cse1.frames import wrap_angle
-from cse1.gnc import GNCParams, compare_generators, run_gnc
+from cse1.gnc import GNCParams, compare_generators, deviation_kpis, run_gnc
+from cse1.observer import ObserverGains
 from cse1.vessel import LENGTH
 
 L = LENGTH
@@ -208,6 +209,16 @@ def test_dead_reckoning_through_a_measurement_dropout():
     assert err[t >= 37.0].max() < 0.1
 
 
+def test_deviation_kpis_by_hand():
+    p = np.zeros((4, 2))
+    p_d = np.array([[3.0, 4.0], [0.0, 1.0], [np.nan, np.nan], [10.0, 0.0]])
+    following = np.array([True, True, True, False])
+    assert deviation_kpis(p, p_d, following) == (3.0, 5.0)  # |(3, 4)| = 5, |(0, 1)| = 1; NaN and not-following out
+    assert all(math.isnan(v) for v in deviation_kpis(p, p_d, np.zeros(4, bool)))
+    with pytest.raises(ParameterError, match="shape"):
+        deviation_kpis(p, p_d[:3], following)
+
+
 def test_bad_params():
     with pytest.raises(ParameterError, match="bias"):
         GNCParams(bias=(1.0, 2.0))
@@ -219,6 +230,9 @@ def test_bad_params():
         GNCParams(current=0.1)
     with pytest.raises(ParameterError, match="update_interval"):
         GNCParams(update_interval=0.0)
+    with pytest.raises(ParameterError, match="stability conditions"):
+        GNCParams(observer=ObserverGains.thesis())
+    GNCParams(observer=ObserverGains.thesis(), check_observer=False)  # allowed on request
     with pytest.raises(ParameterError, match="scenario"):
         run_gnc(42)
     with pytest.raises(ParameterError, match="params"):
