@@ -161,8 +161,11 @@ class GNCParams:
                                      "(check_observer=False runs it anyway)")
         if self.planner is not None and not isinstance(self.planner, PlannerParams):
             raise ParameterError(f"GNCParams.planner must be a PlannerParams or None, got {self.planner!r}")
-        if self.current is not None and not callable(getattr(self.current, "velocity_ne", None)):
-            raise ParameterError(f"GNCParams.current must be a cse1.current.Current or None, got {self.current!r}")
+        if self.current is not None:
+            from .current import Current
+
+            if not isinstance(self.current, Current):
+                raise ParameterError(f"GNCParams.current must be a cse1.current.Current or None, got {self.current!r}")
         try:
             drop = tuple((float(a), float(c)) for a, c in self.dropouts)
         except (TypeError, ValueError):
@@ -461,8 +464,7 @@ def run_gnc(scenario, *, params: GNCParams | None = None, seed: int | None = Non
     planner_params = _planner_params(scenario, G)
     world = scenario.world()
     rhp = RecedingHorizonPlanner(scenario.obstacles, scenario.cell, scenario.goal, planner_params)
-    sim_kw = {} if G.current is None else {"current": G.current}
-    sim = Simulator(dt=h, **sim_kw)
+    sim = Simulator(dt=h, current=G.current)
     sim.reset(eta=scenario.start)
     alloc = Allocator(limits=sim.limits, params=F.allocation)
     sens = GNSSCompass(G.sigma_position, G.sigma_heading, G.measurement_rate, dropouts=G.dropouts, seed=scenario.seed)
