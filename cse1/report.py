@@ -240,7 +240,7 @@ def kpi_table(logs) -> str:
     row("b_hat at the end", "N, N, N m", lambda k: ", ".join(f"{v:.3f}" for v in k["observer"]["bias_final"]))
     row("tau out of the thrusters' reach", "% of steps", lambda k: f"{100 * k['thrusters']['infeasible_fraction']:.2f}")
     row("actuator at its limit", "% of steps", lambda k: f"{100 * k['thrusters']['saturated_fraction']:.2f}")
-    row("mean |u| / u_max (VSP1 x,y, VSP2 x,y, BT)", "-",
+    row("mean abs(u) / u_max (VSP1 x, y, VSP2 x, y, BT)", "-",
         lambda k: ", ".join(f"{v:.2f}" for v in k["thrusters"]["mean_command"]))
     row("path (re)build time (mean)", "ms", lambda k: _fmt(1e3 * k["path_build_time"], "{:.1f}"))
     for b in next(iter(ks.values()))["block_time_per_step"]:

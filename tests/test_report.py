@@ -127,3 +127,16 @@ def test_cli_run_gnc_with_a_current(tmp_path, capsys):
 def test_cli_run_gnc_bad_input(argv, msg, capsys):
     assert main(argv) == 2
     assert msg in capsys.readouterr().err
+
+
+def test_kpi_table_is_well_formed_markdown():
+    md = kpi_table(_short())
+    for line in md.splitlines():
+        if line.startswith("|"):
+            # every table row has as many cells as its table's header
+            assert line.endswith("|"), line
+    blocks = [b for b in md.split("\n\n") if b.startswith("|")]
+    for b in blocks:
+        rows = b.splitlines()
+        n = rows[0].count("|")
+        assert all(r.count("|") == n for r in rows), b
