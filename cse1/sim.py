@@ -67,9 +67,10 @@ u, v, plus the force -M_RB R^T dv_c^n/dt for a varying current) and adds
 so MuJoCo's M_RB nu_dot + C_RB(nu) nu = tau_total + tau_h is (1) with nu_dot = nu_r_dot* +
 nu_c_dot: exact, as without a current. A varying current is evaluated at ``d.time``, which
 MuJoCo 4.0.1's RK4 sets to each stage's time (t, t + h/2, t + h/2, t + h; checked by a test).
-Without a current (None, or a constant one of speed 0) the callback is the one above, untouched:
-same speed, same bits. With a current of speed 0 that is "varying" (zero speed bounds), the
-current callback runs and gives the same bits too (x - 0.0 = x).
+One callback serves both: without a current (None, or speed 0) nu_c = 0 and every operation
+reduces to that of still water (x - 0.0 = x), so the physics is bit-for-bit the same (tested,
+also for a "varying" current held at speed 0 by its bounds); the few extra float operations
+cost about 2 % of the callback (benchmarks/physics.py).
 
 Callbacks are process-global
 ----------------------------
@@ -368,6 +369,7 @@ def _make_hydro_handler(
     p: VesselParams,
     address: int,
     chain: list,
+    current: Current | None = None,
 ) -> Callable[[object, object], None]:
     """Build the per-simulator callback body: scalar maths on precomputed constants.
 
@@ -375,145 +377,13 @@ def _make_hydro_handler(
     allocation beyond a few small lists happens in the hot path) and adds R(psi) tau_h to
     ``qfrc_passive`` (see the module docstring for tau_h). Called for any other ``MjData`` (a
     thread stepping another model meanwhile), it hands over to the callback it displaced.
-    """
-    ix, iy, ipsi = dofs
-    # M = M_RB + M_A and its inverse, as scalars (surge decouples: M has the structure of (A.1))
-    M = mass_matrix(p)
-    Minv = np.linalg.inv(M)
-    m11 = float(M[0, 0])
-    i11 = 1.0 / m11
-    i22, i23, i32, i33 = (float(Minv[1, 1]), float(Minv[1, 2]), float(Minv[2, 1]), float(Minv[2, 2]))
-    # added mass M_A (A.1)
-    a11, a22, a23, a32, a33 = -p.X_udot, -p.Y_vdot, -p.Y_rdot, -p.N_vdot, -p.N_rdot
-    # C(nu) of (A.2): c13 = -(m23 r + m22 v), c23 = m11 u ; C_A: c13A = Y_rdot r + Y_vdot v, c23A = -X_udot u
-    m22 = float(M[1, 1])
-    m23 = float(M[1, 2])
-    Xud, Yvd, Yrd = p.X_udot, p.Y_vdot, p.Y_rdot
-    # damping (A.4), with |u| in (A.4a)
-    Xu, Xuu, Xuuu = p.X_u, p.X_uu, p.X_uuu
-    Yv, Yvv, Yrv, Yvvv = p.Y_v, p.Y_vv, p.Y_rv, p.Y_vvv
-    Yr, Yvr, Yrr, Yrrr = p.Y_r, p.Y_vr, p.Y_rr, p.Y_rrr
-    Nv, Nvv, Nrv, Nvvv = p.N_v, p.N_vv, p.N_rv, p.N_vvv
-    Nr, Nvr, Nrr, Nrrr = p.N_r, p.N_vr, p.N_rr, p.N_rrr
-    # actuators: body-frame force per unit command (gain included) and clamp ranges
-    bX = [float(x) for x in b_e[0]]
-    bY = [float(x) for x in b_e[1]]
-    bN = [float(x) for x in b_e[2]]
-    lo = [float(x) for x in clamp[:, 0]]
-    hi = [float(x) for x in clamp[:, 1]]
-    acts = tuple(zip(act_ids, bX, bY, bN, lo, hi))
-    cos, sin, fabs = math.cos, math.sin, math.fabs
 
-    def handler(m, d) -> None:
-        if d._address != address:
-            return _hand_over(chain, m, d)
-        psi = qpos[ipsi]
-        c = cos(psi)
-        s = sin(psi)
-        qv = qvel.tolist()
-        xd = qv[ix]
-        yd = qv[iy]
-        r = qv[ipsi]
-        u = c * xd + s * yd
-        v = -s * xd + c * yd
-        # total body force: user tau + actuators (clamped like MuJoCo) + external qfrc_applied
-        tX, tY, tN = tau_user
-        X, Y, N = tX, tY, tN
-        cl = ctrl.tolist()
-        for k, fx, fy, fn, lo_k, hi_k in acts:
-            f = cl[k]
-            if f < lo_k:
-                f = lo_k
-            elif f > hi_k:
-                f = hi_k
-            if f:
-                X += fx * f
-                Y += fy * f
-                N += fn * f
-        qa = qfrc_applied.tolist()
-        ax, ay = qa[ix], qa[iy]
-        if ax or ay:
-            X += c * ax + s * ay
-            Y += -s * ax + c * ay
-        N += qa[ipsi]
-        # a Cartesian wrench on the hull (xfrc_applied: MuJoCo world frame, at the CG)
-        xf = xfrc_hull.tolist()
-        if xf[0] or xf[1] or xf[5]:
-            fn_, fe = xf[0], -xf[1]  # world x = North, world y = West
-            ci, co = xipos_hull.tolist(), xpos_hull.tolist()
-            rn, re = ci[0] - co[0], co[1] - ci[1]  # CG relative to CO, in {n}
-            X += c * fn_ + s * fe
-            Y += -s * fn_ + c * fe
-            N += -xf[5] + rn * fe - re * fn_  # moment about -z (down) at CO
-        # damping D(nu) nu, (A.3)-(A.4)
-        au = fabs(u)
-        av = fabs(v)
-        ar = fabs(r)
-        d11 = -Xu - Xuu * au - Xuuu * u * u
-        d22 = -Yv - Yvv * av - Yrv * ar - Yvvv * v * v
-        d23 = -Yr - Yvr * av - Yrr * ar - Yrrr * r * r
-        d32 = -Nv - Nvv * av - Nrv * ar - Nvvv * v * v
-        d33 = -Nr - Nvr * av - Nrr * ar - Nrrr * r * r
-        Du = d11 * u
-        Dv = d22 * v + d23 * r
-        Dr = d32 * v + d33 * r
-        # C(nu) nu, (A.2)
-        c13 = -(m23 * r + m22 * v)
-        c23 = m11 * u
-        Cu = c13 * r
-        Cv = c23 * r
-        Cr = -c13 * u - c23 * v
-        # true acceleration of (3.1.5b)
-        n1 = X - Cu - Du
-        n2 = Y - Cv - Dv
-        n3 = N - Cr - Dr
-        ud = i11 * n1
-        vd = i22 * n2 + i23 * n3
-        rd = i32 * n2 + i33 * n3
-        # C_A(nu) nu
-        c13a = Yrd * r + Yvd * v
-        c23a = -Xud * u
-        CAu = c13a * r
-        CAv = c23a * r
-        CAr = -c13a * u - c23a * v
-        # tau_h = -M_A nu_dot - C_A nu - D nu in {b}, plus the user's direct force (MuJoCo
-        # applies actuators and qfrc_applied itself); then R(psi) (.) in joint space
-        hx = tX - a11 * ud - CAu - Du
-        hy = tY - (a22 * vd + a23 * rd) - CAv - Dv
-        hn = tN - (a32 * vd + a33 * rd) - CAr - Dr
-        qfrc_passive[ix] += c * hx - s * hy
-        qfrc_passive[iy] += s * hx + c * hy
-        qfrc_passive[ipsi] += hn
-
-    return handler
-
-
-def _make_current_hydro_handler(
-    qpos: np.ndarray,
-    qvel: np.ndarray,
-    ctrl: np.ndarray,
-    qfrc_applied: np.ndarray,
-    qfrc_passive: np.ndarray,
-    xfrc_hull: np.ndarray,
-    xipos_hull: np.ndarray,
-    xpos_hull: np.ndarray,
-    dofs: tuple[int, int, int],
-    act_ids: tuple[int, ...],
-    b_e: np.ndarray,
-    clamp: np.ndarray,
-    tau_user: list,
-    p: VesselParams,
-    address: int,
-    chain: list,
-    current: Current,
-) -> Callable[[object, object], None]:
-    """The callback of :func:`_make_hydro_handler` in a current (see "Ocean currents" above).
-
-    The same scalar maths on the relative velocity nu_r = nu - nu_c: it solves (2) of the module
-    docstring for nu_r_dot* and adds tau_h = tau - M_A nu_r_dot* - C_A(nu_r) nu_r - D(nu_r) nu_r.
-    A varying current is evaluated at ``d.time``, which MuJoCo's RK4 sets to each stage's time
-    (t, t + h/2, t + h/2, t + h). With nu_c = 0 every operation reduces to the one of the
-    callback without a current (x - 0.0 = x), so the physics is bit-for-bit the same.
+    In a current (see "Ocean currents" above) the maths runs on the relative velocity
+    nu_r = nu - nu_c: it solves (2) of the module docstring for nu_r_dot* and adds
+    tau_h = tau - M_A nu_r_dot* - C_A(nu_r) nu_r - D(nu_r) nu_r. A varying current is evaluated
+    at ``d.time``, which MuJoCo's RK4 sets to each stage's time (t, t + h/2, t + h/2, t + h).
+    Without one (None, or speed 0) nu_c = 0 and every operation reduces to the one of (3.1.5)
+    (x - 0.0 = x), so the physics is bit-for-bit that of still water.
     """
     ix, iy, ipsi = dofs
     M = mass_matrix(p)
@@ -539,9 +409,12 @@ def _make_current_hydro_handler(
     hi = [float(x) for x in clamp[:, 1]]
     acts = tuple(zip(act_ids, bX, bY, bN, lo, hi))
     cos, sin, fabs = math.cos, math.sin, math.fabs
-    varying = current.varying
-    sample = current.sample
-    cvn, cve, _, _ = current.sample(0.0)
+    if current is None or current.is_zero:
+        varying, sample, cvn, cve = False, None, 0.0, 0.0
+    else:
+        varying = current.varying
+        sample = current.sample
+        cvn, cve, _, _ = current.sample(0.0)
 
     def handler(m, d) -> None:
         if d._address != address:
@@ -826,10 +699,8 @@ class Simulator:
 
     # ---------------------------------------------------------------- the current
     def _hydro_handler(self, current: Current):
-        """The callback for ``current``: the plain one without a current (the fast path)."""
-        if current.is_zero:
-            return _make_hydro_handler(*self._hydro_args)
-        return _make_current_hydro_handler(*self._hydro_args, current)
+        """The hydrodynamic callback for ``current``."""
+        return _make_hydro_handler(*self._hydro_args, current)
 
     @property
     def current(self) -> Current:
