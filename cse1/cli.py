@@ -276,6 +276,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"cse1 run {sc.name}: {len(sc.ships)} target ship(s), {args.vessel} vessel")
     log = run(sc, vessel=args.vessel, seed=args.seed, T_max=args.T_max, progress=progress)
     print(log.summary())
+    payload = {"cse1_version": __version__, "scenario": sc.name, "vessel": args.vessel,
+               "seed": sc.seed if args.seed is None else args.seed, "outcome": log.outcome.as_dict()}
+    _write_run_outputs(args, log, log.overlays_at, payload, progress)
+    return 0
+
+
+def _write_run_outputs(args: argparse.Namespace, log, overlays_at, payload: dict, progress: bool) -> None:
+    """``--plot`` (snapshots of ``log``), ``--json`` (``payload``) and ``--video`` of a run."""
     if args.plot:
         from .plots import plt
 
@@ -284,23 +292,21 @@ def _cmd_run(args: argparse.Namespace) -> int:
         plt.close(fig)
         print(f"wrote {args.plot}")
     if args.json:
-        payload = {"cse1_version": __version__, "scenario": sc.name, "vessel": args.vessel,
-                   "seed": sc.seed if args.seed is None else args.seed, "outcome": log.outcome.as_dict()}
         Path(args.json).write_text(json.dumps(_finite_or_none(payload), indent=2) + "\n")
         print(f"wrote {args.json}")
     if args.video:
         from .render import VideoWriter, render_frames
 
+        run = getattr(log, "run", log)  # a GNCLog renders through its planner-level RunLog
         n = 0
         with VideoWriter(args.video, fps=args.fps) as w:
-            for frame in render_frames(log, fps=args.fps, speed=args.speed, view="chart",
-                                       overlays_at=lambda t, eta: log.overlays_at(t), width=args.width,
+            for frame in render_frames(run, fps=args.fps, speed=args.speed, view="chart",
+                                       overlays_at=lambda t, eta: overlays_at(t), width=args.width,
                                        height=args.height, inset="chase",
                                        progress="rendering" if progress else None):
                 w.append(frame)
                 n += 1
         print(f"wrote {args.video} ({n} frames at {args.fps:g} fps, {args.speed:g}x speed)")
-    return 0
 
 
 def _parse_current(text: str):
@@ -335,31 +341,10 @@ def _run_gnc(args: argparse.Namespace, sc, progress: bool) -> int:
                              width=args.width, height=args.height, progress=progress)
         for f in files.values():
             print(f"wrote {f}")
-    if args.plot:
-        from .plots import plt
-
-        fig = first.plot()
-        fig.savefig(args.plot, dpi=110)
-        plt.close(fig)
-        print(f"wrote {args.plot}")
-    if args.json:
-        payload = {"cse1_version": __version__, "scenario": sc.name, "loop": "gnc",
-                   "seed": sc.seed if args.seed is None else args.seed,
-                   "runs": {g: lg.kpis() for g, lg in logs.items()}}
-        Path(args.json).write_text(json.dumps(_finite_or_none(payload), indent=2) + "\n")
-        print(f"wrote {args.json}")
-    if args.video:
-        from .render import VideoWriter, render_frames
-
-        n = 0
-        with VideoWriter(args.video, fps=args.fps) as w:
-            for frame in render_frames(first.run, fps=args.fps, speed=args.speed, view="chart",
-                                       overlays_at=lambda t, eta: first.overlays_at(t), width=args.width,
-                                       height=args.height, inset="chase",
-                                       progress="rendering" if progress else None):
-                w.append(frame)
-                n += 1
-        print(f"wrote {args.video} ({n} frames at {args.fps:g} fps, {args.speed:g}x speed)")
+    payload = {"cse1_version": __version__, "scenario": sc.name, "loop": "gnc",
+               "seed": sc.seed if args.seed is None else args.seed,
+               "runs": {g: lg.kpis() for g, lg in logs.items()}}
+    _write_run_outputs(args, first, first.overlays_at, payload, progress)
     return 0
 
 
