@@ -109,9 +109,14 @@ def test_cli_run_gnc_report(tmp_path, capsys):
 
 def test_cli_run_gnc_with_a_current(tmp_path, capsys):
     js = tmp_path / "k.json"
+    gif = tmp_path / "v.gif"
     assert main(["run", "evaluation", "--loop", "gnc", "--generator", "pragmatic", "--current", "0.03,90",
-                 "--T-max", "3", "--no-progress", "--json", str(js)]) == 0
+                 "--T-max", "3", "--no-progress", "--json", str(js), "--video", str(gif), "--fps", "2",
+                 "--speed", "1.5", "--width", "160", "--height", "120"]) == 0
     assert json.loads(js.read_text())["runs"]["pragmatic"]["time"] == pytest.approx(3.0)
+    from cse1.render import video_frame_count
+
+    assert video_frame_count(gif) == 5  # t = 0, 0.75, ..., 3 s
     from cse1.cli import _parse_current
 
     c = _parse_current("0.03,90")
