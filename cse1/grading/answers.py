@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-__all__ = ["array", "number"]
+__all__ = ["array", "floats", "fmt", "number", "wrap"]
 
 
 def number(value, what: str, kind: str = "a number") -> float:
@@ -37,3 +37,23 @@ def array(value, shape: tuple, what: str) -> np.ndarray:
     assert arr.shape == shape, f"{what} should return an array of shape {shape}, got shape {arr.shape}: {arr!r}"
     assert np.all(np.isfinite(arr)), f"{what} returned NaN or inf: {arr!r}"
     return arr
+
+
+def wrap(a: float) -> float:
+    """An angle [rad] wrapped to [-pi, pi) (as :func:`cse1.frames.wrap_angle`), in scalar arithmetic."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def floats(v) -> np.ndarray:
+    """``v`` as a new float array (test inputs)."""
+    return np.array(v, dtype=float)
+
+
+def fmt(v, digits: int = 6) -> str:
+    """A vector as "(a, b, c)", a matrix as "diag(a, b, c)" or "[(..), (..)]", for messages."""
+    arr = np.asarray(v, dtype=float)
+    if arr.ndim == 2:
+        if arr.shape[0] == arr.shape[1] and np.allclose(arr, np.diag(np.diag(arr))):
+            return "diag" + fmt(np.diag(arr), digits)
+        return "[" + ", ".join(fmt(row, digits) for row in arr) + "]"
+    return "(" + ", ".join(f"{float(x):.{digits}g}" for x in arr.reshape(-1)) + ")"

@@ -27,15 +27,13 @@ import math
 import numpy as np
 
 from cse1.grading import answers, graded
+from cse1.grading.answers import wrap as _wrap
 
 H = math.pi / 8          # head-on half-width (22.5 deg)
 O = 5 * math.pi / 8      # overtaking bearing (112.5 deg = 22.5 deg abaft the beam)
 TOL = 1e-9
 LABELS = ("HO", "GW", "SO", "OTp", "OTs", "none")
 
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 def _same_angle(a: float, b: float, tol: float = 1e-9) -> bool:

@@ -31,6 +31,7 @@ import math
 import numpy as np
 
 from cse1.grading import answers, graded
+from cse1.grading.answers import floats as _a, fmt, wrap as _wrap
 
 TOL = 1e-9
 PI = math.pi
@@ -38,16 +39,10 @@ LABELS = ("HO", "GW", "SO", "OTp", "OTs", "none")
 REGION_RULES = ("HO", "GW", "OTp", "OTs")
 
 
-def _wrap(a: float) -> float:
-    return (a + PI) % (2 * PI) - PI
 
 
-def _a(p) -> np.ndarray:
-    return np.array(p, dtype=float)
-
-
-def _fmt(p) -> str:
-    return "(" + ", ".join(f"{float(v):.4g}" for v in p) + ")"
+def _fmt(v) -> str:
+    return fmt(v, 4)
 
 
 def _float(value, what: str) -> float:

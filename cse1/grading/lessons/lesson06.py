@@ -32,6 +32,7 @@ import numpy as np
 from numpy.polynomial import Polynomial
 
 from cse1.grading import answers, graded
+from cse1.grading.answers import fmt as _fmt, wrap as _wrap
 
 PI = math.pi
 TOL = 1e-9
@@ -41,8 +42,6 @@ TOL = 1e-9
 # helpers (the truth is built here, from the definitions)
 # --------------------------------------------------------------------------------------------
 
-def _fmt(p) -> str:
-    return "(" + ", ".join(f"{float(v):.6g}" for v in np.asarray(p, dtype=float).reshape(-1)) + ")"
 
 
 def _fmt_pts(P) -> str:
@@ -88,9 +87,6 @@ def _de_casteljau(P, theta: float) -> np.ndarray:
         Q = (1.0 - theta) * Q[:-1] + theta * Q[1:]
     return Q[0]
 
-
-def _wrap(a: float) -> float:
-    return (a + PI) % (2 * PI) - PI
 
 
 # --------------------------------------------------------------------------------------------

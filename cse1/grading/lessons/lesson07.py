@@ -31,6 +31,7 @@ import time
 import numpy as np
 
 from cse1.grading import answers, graded
+from cse1.grading.answers import floats as _a, fmt as _fmt, wrap as _wrap
 
 PI = math.pi
 TOL = 1e-9
@@ -50,19 +51,8 @@ B_CSEI = np.array([[1.0, 0.0, 1.0, 0.0, 0.0],
 # helpers
 # --------------------------------------------------------------------------------------------
 
-def _wrap(a: float) -> float:
-    return (a + PI) % (2 * PI) - PI
 
 
-def _a(v) -> np.ndarray:
-    return np.array(v, dtype=float)
-
-
-def _fmt(v) -> str:
-    arr = np.asarray(v, dtype=float)
-    if arr.ndim == 2:
-        return "[" + ", ".join(_fmt(row) for row in arr) + "]"
-    return "(" + ", ".join(f"{float(x):.6g}" for x in arr.reshape(-1)) + ")"
 
 
 def _float(value, what: str) -> float:

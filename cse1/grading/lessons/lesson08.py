@@ -35,6 +35,7 @@ import math
 import numpy as np
 
 from cse1.grading import answers, graded
+from cse1.grading.answers import floats as _a, fmt as _fmt, wrap as _wrap
 
 PI = math.pi
 TOL = 1e-9
@@ -53,21 +54,8 @@ KEYS = ("damping", "spd", "commute", "sum", "ratio")
 # helpers
 # --------------------------------------------------------------------------------------------
 
-def _wrap(a: float) -> float:
-    return (a + PI) % (2 * PI) - PI
 
 
-def _a(v) -> np.ndarray:
-    return np.array(v, dtype=float)
-
-
-def _fmt(v) -> str:
-    arr = np.asarray(v, dtype=float)
-    if arr.ndim == 2:
-        if np.allclose(arr, np.diag(np.diag(arr))):
-            return "diag" + _fmt(np.diag(arr))
-        return "[" + ", ".join(_fmt(row) for row in arr) + "]"
-    return "(" + ", ".join(f"{float(x):.6g}" for x in arr.reshape(-1)) + ")"
 
 
 def _R(psi: float) -> np.ndarray:

@@ -33,6 +33,7 @@ import math
 import numpy as np
 
 from cse1.grading import graded
+from cse1.grading.answers import fmt
 
 PI = math.pi
 B_THESIS = np.array([0.3, 0.1, 0.02])           # 6.5.1, [N, N, N m] in {n}
@@ -47,13 +48,9 @@ H = 0.05                                         # [s]: 20 Hz keeps the closed l
 # helpers
 # --------------------------------------------------------------------------------------------
 
-def _wrap(a: float) -> float:
-    return (a + PI) % (2 * PI) - PI
-
 
 def _fmt(v) -> str:
-    arr = np.asarray(v, dtype=float)
-    return "(" + ", ".join(f"{float(x):.4g}" for x in arr.reshape(-1)) + ")"
+    return fmt(v, 4)
 
 
 def _to_body(b, psi: float) -> np.ndarray:
