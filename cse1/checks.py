@@ -14,7 +14,7 @@ import numpy as np
 
 from .errors import NonFiniteError, NonFiniteParameterError, ParameterError, ShapeError
 
-__all__ = ["real", "positive", "non_negative", "matrix3"]
+__all__ = ["real", "positive", "non_negative", "matrix3", "json_safe"]
 
 
 def real(value: Any, name: str, unit: str = "-") -> float:
@@ -56,3 +56,14 @@ def matrix3(value: Any, name: str) -> np.ndarray:
     if not np.all(np.isfinite(a)):
         raise NonFiniteError(f"{name} must be finite, got {a.tolist()!r}")
     return a
+
+
+def json_safe(obj: Any) -> Any:
+    """``obj`` with every non-finite float replaced by None, recursively (JSON has no NaN)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    return obj

@@ -51,6 +51,7 @@ from pathlib import Path
 from typing import Sequence
 
 from . import __version__
+from .checks import json_safe
 
 __all__ = ["main", "build_parser", "DemoSettings", "demo_settings"]
 
@@ -97,17 +98,6 @@ class DemoSettings:
 def demo_settings(quick: bool) -> DemoSettings:
     """The demo's settings; ``quick`` uses a coarser step and a short approach (for tests)."""
     return DemoSettings(dt=0.02, approach_time=2.0) if quick else DemoSettings()
-
-
-def _finite_or_none(obj):
-    """JSON has no NaN: replace non-finite floats by None, recursively."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite_or_none(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite_or_none(v) for v in obj]
-    return obj
 
 
 def _run_trials(settings: DemoSettings, progress: bool, which=("turning", "zigzag")):
@@ -191,7 +181,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         "zigzag": zz.to_dict(),
     }
     js = out / "demo_figures.json"
-    js.write_text(json.dumps(_finite_or_none(figures), indent=2) + "\n")
+    js.write_text(json.dumps(json_safe(figures), indent=2) + "\n")
     written = [png, js]
     # the main job: the autonomous transit of thesis 6.5 with the full GNC loop on MuJoCo,
     # pragmatic and optimal generators side by side
@@ -214,7 +204,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         print(f"rendered the video offscreen (MUJOCO_GL = {_gl_backend()})")
     written += list(files.values())
     figures["gnc_crossing"] = {g: lg.kpis() for g, lg in logs.items()}
-    js.write_text(json.dumps(_finite_or_none(figures), indent=2) + "\n")
+    js.write_text(json.dumps(json_safe(figures), indent=2) + "\n")
     for f in written:
         print(f"wrote {f}")
     k = figures["gnc_crossing"]["pragmatic"]
@@ -292,7 +282,7 @@ def _write_run_outputs(args: argparse.Namespace, log, overlays_at, payload: dict
         plt.close(fig)
         print(f"wrote {args.plot}")
     if args.json:
-        Path(args.json).write_text(json.dumps(_finite_or_none(payload), indent=2) + "\n")
+        Path(args.json).write_text(json.dumps(json_safe(payload), indent=2) + "\n")
         print(f"wrote {args.json}")
     if args.video:
         from .render import VideoWriter, render_frames

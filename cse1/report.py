@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from . import style
+from .checks import json_safe
 from .errors import InputError, ParameterError
 from .gnc import THESIS_TABLE_6_5_2, GNCLog
 
@@ -249,16 +250,6 @@ def kpi_table(logs) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _finite(o):
-    if isinstance(o, float):
-        return o if math.isfinite(o) else None
-    if isinstance(o, dict):
-        return {k: _finite(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_finite(v) for v in o]
-    return o
-
-
 def write_report(logs, out_dir, *, prefix: str = "", video: bool = True, still: bool = False, fps: float = 20.0,
                  speed: float = 10.0, width: int = 640, height: int = 480,
                  progress: bool = False) -> dict[str, Path]:
@@ -291,7 +282,7 @@ def write_report(logs, out_dir, *, prefix: str = "", video: bool = True, still: 
     md.write_text(kpi_table(logs), encoding="utf-8")
     files["kpis_md"] = md
     js = out / f"{prefix}kpis.json"
-    js.write_text(json.dumps(_finite({"scenario": first.scenario.name,
+    js.write_text(json.dumps(json_safe({"scenario": first.scenario.name,
                                       "runs": {n: lg.kpis() for n, lg in logs.items()},
                                       "thesis_table_6_5_2": {k: {"pragmatic": v[0], "optimal": v[1]}
                                                              for k, v in THESIS_TABLE_6_5_2.items()}}),
