@@ -60,6 +60,9 @@ def plot_paths(logs, *, zoom: tuple | None = None):
     ts_tracks = tuple(first.ts[:, m, :2] for m in range(first.ts.shape[1]))
     plot_overlays(ax, Overlays(obstacles=sc.obstacles, cell=sc.cell, target=sc.goal, target_ship_tracks=ts_tracks),
                   legend=False)
+    nx, ny = sc.obstacles.shape
+    X, Y = nx * sc.cell[0], ny * sc.cell[1]
+    ax.plot([0, Y, Y, 0, 0], [0, 0, X, X, 0], "-", color="0.35", lw=0.8, label="workspace")  # its edge
     for m in range(first.ts.shape[1]):
         ax.plot(first.ts[0, m, 1], first.ts[0, m, 0], "o", color=style.rgba("target_ship"), ms=5)
     ax.plot(sc.start[1], sc.start[0], "s", color="k", ms=5, label="start")
