@@ -45,7 +45,6 @@ import numpy as np
 
 from . import checks
 from .errors import ParameterError, ShapeError
-from .frames import wrap_angle
 from .vessel import VesselParams, damping_matrix, mass_matrix
 
 __all__ = [
@@ -309,6 +308,8 @@ class ManeuveringController:
         self.last: BacksteppingOutput | None = None
         #: eta_d at the s of the last evaluation (x_d, y_d, psi_d) [m, m, rad]
         self.reference: np.ndarray | None = None
+        #: its s-derivative eta_d^s there
+        self.reference_s: np.ndarray | None = None
 
     def output(self, eta, nu, t: float, b_hat=(0.0, 0.0, 0.0)) -> BacksteppingOutput:
         """The control law at the current s (no state change)."""
@@ -331,7 +332,7 @@ class ManeuveringController:
                                     gains=self.gains)
         args = (x[0:3], x[3:6], x[6:9], x[9:12], x[12:15])
         b = x[15:18]
-        self.reference = args[2]
+        self.reference, self.reference_s = args[2], args[3]
         return _law(*args, *vs, b, self.model, self.gains)
 
     def update(self, eta, nu, t: float, dt: float, b_hat=(0.0, 0.0, 0.0)) -> np.ndarray:

@@ -497,6 +497,7 @@ def run_gnc(scenario, *, params: GNCParams | None = None, seed: int | None = Non
     t_start_path = 0.0
     last_print = -math.inf
     perf = _time.perf_counter
+    B_e = sim.thrust_matrix  # what the actuators give, as MuJoCo has them: tau = B_e u
 
     def new_controller(path: BezierPath, speed_fn, s0: float = 0.0) -> ManeuveringController:
         return ManeuveringController(path, speed_fn, model=model, gains=F.gains, s0=s0, s_max=path.s_max)
@@ -578,7 +579,7 @@ def run_gnc(scenario, *, params: GNCParams | None = None, seed: int | None = Non
             MODE[k] = out.mode
             if ctl is not None and ctl.last is not None:
                 PSI_D[k] = ED[k, 2]
-                U_D[k] = ctl.last.s_dot * float(np.hypot(*ctl.path.eta_d_s(s_now)[:2]))
+                U_D[k] = ctl.last.s_dot * math.hypot(ctl.reference_s[0], ctl.reference_s[1])
             else:
                 PSI_D[k], U_D[k] = eh[2], 0.0
             for m, sh in enumerate(ships):
@@ -593,7 +594,7 @@ def run_gnc(scenario, *, params: GNCParams | None = None, seed: int | None = Non
             cb, sb = math.cos(eta[2]), math.sin(eta[2])
             tau_bias = np.array([cb * bias[0] + sb * bias[1], -sb * bias[0] + cb * bias[1], bias[2]])
             sim.step(tau=tau_bias, u=a.u)
-            tau_applied = sim.thrust_matrix @ a.u
+            tau_applied = B_e @ a.u
             world.step(h)
             times["physics"] += perf() - c5
             k += 1

@@ -111,7 +111,6 @@ def plot_observer(log: GNCLog):
     labels = (("x", "m"), ("y", "m"), ("psi", "deg"))
     for j, (lab, unit) in enumerate(labels):
         ax = axes[j, 0]
-        conv = (lambda a: np.degrees(np.unwrap(a))) if j == 2 else (lambda a: a)
         if j == 2:
             yv = np.degrees(np.unwrap(log.eta[:, 2]))
             ym = yv[im] + np.degrees((log.y[im, 2] - log.eta[im, 2] + math.pi) % (2 * math.pi) - math.pi)
@@ -121,8 +120,8 @@ def plot_observer(log: GNCLog):
             ax.plot(t, yv, color=true_c, lw=0.8, ls="--", label="true")
         else:
             ax.plot(t[im], log.y[im, j], ".", ms=1.5, color=meas_c, label="measured")
-            ax.plot(t, conv(log.eta_hat[:, j]), color=est_c, lw=1.2, label="estimate")
-            ax.plot(t, conv(log.eta[:, j]), color=true_c, lw=0.8, ls="--", label="true")
+            ax.plot(t, log.eta_hat[:, j], color=est_c, lw=1.2, label="estimate")
+            ax.plot(t, log.eta[:, j], color=true_c, lw=0.8, ls="--", label="true")
         ax.set_ylabel(f"{lab} [{unit}]")
     for j, (lab, unit) in enumerate((("u", "m/s"), ("v", "m/s"), ("r", "deg/s"))):
         ax = axes[j, 1]

@@ -211,15 +211,17 @@ class RunLog:
             "beta": beta,
         }
 
-    def track_crossings(self, m: int) -> list[tuple[float, float]]:
+    def track_crossings(self, m: int, within: float | None = None) -> list[tuple[float, float]]:
         """Where the OS crossed the track line of TS ``m``: (t [s], x_t [m]) at each crossing.
 
         The track line is the TS's own x_t axis (its course through its position); x_t < 0
         means the OS crossed astern of the TS (Rule 15 for a give-way OS), > 0 ahead of it.
-        Only crossings within the detection radius count.
+        Only crossings within ``within`` metres of the TS count (default: the detection
+        radius; ``math.inf``: all).
         """
         rel = self.relative(m)
-        near = np.hypot(rel[:, 0], rel[:, 1]) <= self.scenario.detection_radius
+        radius = self.scenario.detection_radius if within is None else within
+        near = np.hypot(rel[:, 0], rel[:, 1]) <= radius
         sign = np.sign(rel[:, 1])
         idx = np.flatnonzero((sign[1:] * sign[:-1] < 0) & near[1:])
         return [(float(self.t[i + 1]), float(rel[i + 1, 0])) for i in idx]
@@ -433,11 +435,6 @@ def run(
     boat = _MujocoVessel(scenario.start, h) if vessel == "mujoco" else _KinematicVessel(scenario.start, h)
     U = scenario.speed
     n_ts = len(scenario.ships)
-    radii = tuple(s.radius for s in scenario.ships)
-    obs_idx = np.argwhere(scenario.obstacles)
-    dX, dY = scenario.cell
-    rects = np.column_stack([obs_idx[:, 0] * dX, obs_idx[:, 1] * dY, (obs_idx[:, 0] + 1) * dX,
-                             (obs_idx[:, 1] + 1) * dY]) if len(obs_idx) else np.zeros((0, 4))
 
     n_max = int(math.ceil(T_end / h - 1e-9)) + 1
     T = np.empty(n_max)

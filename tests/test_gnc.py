@@ -37,14 +37,6 @@ def _run(name):
     return run_gnc(name)
 
 
-def _all_track_crossings(log, m=0):
-    """(t, x_t) wherever the OS crosses the track line of TS m, at any distance."""
-    rel = log.run.relative(m)
-    sign = np.sign(rel[:, 1])
-    idx = np.flatnonzero(sign[1:] * sign[:-1] < 0)
-    return [(float(log.t[i + 1]), float(rel[i + 1, 0])) for i in idx]
-
-
 def _hull_touches_obstacle(log, every: int = 5):
     """The first time [s] CSEI's hull outline (plots.hull_polygon, edges sampled every ~2 cm)
     is inside an obstructed cell, or None."""
@@ -73,7 +65,7 @@ def test_gnc_crossing_end_to_end(generator):
     assert min(k["min_distance"]) >= sc.safe_distance == pytest.approx(5 * L), log.summary()
     assert "GW" in set(log.rules[:, 0])
     # Rule 15: the OS crosses the TS's track only astern of it
-    crossings = _all_track_crossings(log)
+    crossings = log.run.track_crossings(0, within=math.inf)
     assert crossings and all(x_t < 0 for _, x_t in crossings), crossings
     # Fig. 6.5.3: "as the OS detects the moving object on its starboard side, the course is
     # altered to starboard": the first heading change of more than 5 deg after detection

@@ -21,13 +21,6 @@ ENCOUNTERS = ("head_on", "give_way", "overtaking_port", "overtaking_starboard", 
               "random_head_on", "random_give_way", "crossing_and_head_on")
 
 
-def _crossings(log, m=0):
-    rel = log.run.relative(m)
-    sign = np.sign(rel[:, 1])
-    idx = np.flatnonzero(sign[1:] * sign[:-1] < 0)
-    return [float(rel[i + 1, 0]) for i in idx]
-
-
 @pytest.mark.parametrize("name", ENCOUNTERS)
 def test_encounter_with_the_full_loop(name):
     log = run_gnc(name)
@@ -47,7 +40,7 @@ def test_encounter_with_the_full_loop(name):
         cpa = run.closest_approach(0)
         assert cpa["ts_side"] == "port" and cpa["os_side"] == "port", cpa
     elif name == "give_way":  # Rule 15: only astern of the TS
-        xs = _crossings(log)
+        xs = [x for _, x in run.track_crossings(0, within=math.inf)]
         assert all(x < 0 for x in xs), xs
     elif name.startswith("overtaking"):  # Rule 13: keeps clear on one side and ends ahead
         side = "port" if name.endswith("port") else "starboard"
