@@ -387,6 +387,9 @@ class EncounterTracker:
         ``dcpa_max`` (where the evaluator, sampling more often, may have ended the encounter), a
         new risk closer than ``rearm_distance`` came (a new onset; the planner's duties toward
         the TS start afresh).
+    releases : int
+        How many rules were let go while the TS was in R_d (past and clear, or the range
+        opening beyond ``dcpa_max``).
     last_geometry : Geometry or None
         The geometry of the last update.
     """
@@ -406,6 +409,7 @@ class EncounterTracker:
         self.onset: Geometry | None = None
         self.onset_heading: float | None = None
         self.renewed = 0
+        self.releases = 0
         self._opened = False
         self._signs = (0.0, 0.0)
 
@@ -432,6 +436,11 @@ class EncounterTracker:
         self.onset, self.onset_heading, self.passed, self._opened = g, float(os_pose[2]), False, False
         along = self._along(os_pose, ts_pose, self.onset_heading)
         self._signs = tuple(math.copysign(1.0, a) for a in along)
+
+    @property
+    def overtaking(self) -> bool:
+        """The held rule is an overtaking, the OS's or the TS's (see :meth:`_overtaking`)."""
+        return self._overtaking()
 
     def _overtaking(self) -> bool:
         """The held rule is an overtaking (either ship overtaking the other): Rule 13(d) holds it
@@ -474,6 +483,7 @@ class EncounterTracker:
             if (self.passed and opening and g.range > p.clear_range) or beyond or g.range > p.detection_radius:
                 self.state = Encounter.NONE
                 self.released = g.range <= p.detection_radius
+                self.releases += self.released
             else:
                 self._renew(g, os_pose, ts_pose, opening)
         if self.state is Encounter.NONE:

@@ -350,11 +350,13 @@ class RecedingHorizonPlanner:
         self._gave_way: list[bool] = []  # per TS: the give-way manoeuvre has done its work
         self._permitted: list[bool] = []  # per TS: the stand-on OS may act (Rule 17(a)(ii))
         self._free: list[bool] = []  # per TS: may act and the CPA is behind: back on the route
+        self._risky: list[int] = []  # per TS: updates with a risk of collision under the (last) rule
         self._man = None  # the current manoeuvre (cse1.avoidance.Manoeuvre)
         self._man_for: set[int] = set()  # the TS it gives way to
         self._clearing = False  # an overtaking OS steers off its route to keep clear (Rule 13(d))
         self._hold_heading_so: float | None = None  # the course a stand-on OS keeps ...
         self._hold_speed_so = 0.0  # ... and its speed
+        self._port_watch: dict[int, _PortWatch] = {}  # per TS crossing from port (17(c))
         self._t_last: float | None = None
         self._path = np.zeros((0, 2))
         self._origin = np.zeros(2)
@@ -425,9 +427,8 @@ class RecedingHorizonPlanner:
             self._path = np.zeros((0, 2))
             return self._out(c, "done", "target reached")
         decided = self._rules_of_the_road(c) if self.params.rules_of_the_road else None
-        if decided is not None:
-            return decided
-        return self._route(c)
+        out = decided if decided is not None else self._route(c)
+        return self._no_port_turn(c, out) if self.params.rules_of_the_road else out
 
     # -- stage 0: inputs ------------------------------------------------------------------
     def _inputs(self, t, os_pose, os_velocity, ships, ship_velocities) -> "_Step":
@@ -456,6 +457,8 @@ class RecedingHorizonPlanner:
             self._gave_way = [False] * len(ships)
             self._permitted = [False] * len(ships)
             self._free = [False] * len(ships)
+            self._risky = [0] * len(ships)  # per TS: updates with a risk of collision under the (last) rule
+            self._port_watch = {}
         return _Step(t=t, pose=pose, p=pose[:2], v_os=v_os, ships=ships, vel=vel)
 
     # -- stage 1: the rule per TS -----------------------------------------------------------
@@ -472,7 +475,112 @@ class RecedingHorizonPlanner:
             geos.append(tr.last_geometry)
             if rules[-1] is not before or tr.renewed != renewed:  # a new rule (or none): its duties start afresh
                 self._acting[k] = self._gave_way[k] = self._permitted[k] = self._free[k] = False
+                if rules[-1] is not Encounter.NONE:
+                    self._risky[k] = 0
+            g = tr.last_geometry
+            if rules[-1] is not Encounter.NONE and 0.0 < g.tcpa <= self.params.colregs.tcpa_max \
+                    and g.dcpa < self.params.colregs.dcpa_max:
+                self._risky[k] += 1
         c.rules, c.geos = tuple(rules), geos
+        self._watch_port(c)
+
+    def _watch_port(self, c: "_Step") -> None:
+        """Rule 17(c) whatever the tracker holds: a TS that crosses from port with a risk of
+        collision (the evaluator's test, which may see it where the tracker, sampling less often
+        or after a release, does not) is watched until it is past and clear; the OS's highest
+        heading since then is the course a port alteration is measured from."""
+        C = self.params.colregs
+        for k, g in enumerate(c.geos):
+            w = self._port_watch.get(k)
+            if g is None or g.range > C.detection_radius:
+                self._port_watch.pop(k, None)
+                continue
+            if w is not None:
+                if wrap_angle(c.pose[2] - w.high) > 0.0:
+                    w.high = float(c.pose[2])
+                passed = any(math.copysign(1.0, a) != s for a, s in zip(self._along(c, k, w.onset), w.signs))
+                opening = g.range_rate > 0.0
+                let_go = self._trackers[k].releases > w.releases  # the tracker let a rule go since
+                if let_go or (opening and (g.range >= C.dcpa_max or (passed and g.range > C.clear_range))):
+                    del self._port_watch[k]
+                continue
+            tracker = self._trackers[k]
+            h, o = C.head_on_half_width, C.overtaking_bearing
+            head_on = abs(g.beta) < h and abs(wrap_angle(g.psi_rel - math.pi)) < h
+            crossing = -o < g.beta < 0.0 and abs(g.alpha) <= o and not head_on
+            # not while an overtaking holds (an overtaken OS's TS draws abeam on the port side; the
+            # evaluator holds that encounter until past and clear, and judges it as one)
+            held = tracker.overtaking or c.rules[k] not in (Encounter.NONE, Encounter.STAND_ON)
+            if crossing and not held and self._risk_any_speed(c, k) < self._watch_distance(k):
+                psi = float(c.pose[2])
+                signs = tuple(math.copysign(1.0, a) for a in self._along(c, k, psi))
+                self._port_watch[k] = _PortWatch(high=psi, onset=psi, signs=signs, releases=tracker.releases)
+
+    def _risk_any_speed(self, c: "_Step", k: int) -> float:
+        """The smallest straight-line CPA [m] with TS k within tcpa_max (inf if none) for the OS
+        on her heading at rest, at her speed now and at the cruise speed: while she gathers way
+        or stops, the evaluator's velocity (from the track) and hers differ, and so do the CPAs,
+        by metres."""
+        ts, psi = c.ships[k], float(c.pose[2])
+        best = math.inf
+        for u in {0.0, float(np.hypot(*c.v_os)), self.params.speed}:
+            v = (u * math.cos(psi), u * math.sin(psi))
+            g = geometry(c.pose, v, (ts.x, ts.y, ts.psi), c.vel[k])
+            if 0.0 < g.tcpa <= self.params.colregs.tcpa_max:
+                best = min(best, g.dcpa)
+        return best
+
+    def _watch_distance(self, k: int) -> float:
+        """The CPA below which TS k crossing from port is watched: the risk distance; after a
+        release, as the tracker and the evaluator re-arm, the safe distance — unless the risk of
+        the released rule was seen at one update only (taken up at the border of the risk test,
+        e.g. at TCPA = 180.0 s, and gone with the OS's next turn), which the evaluator, sampling
+        the tracks more finely, may not have seen: its first encounter comes later, at the risk
+        distance."""
+        C = self.params.colregs
+        return C.rearm_distance + LENGTH if self._trackers[k].released and self._risky[k] > 1 else C.dcpa_max
+
+    @staticmethod
+    def _along(c: "_Step", k: int, heading: float) -> tuple[float, float]:
+        """The TS ahead of the OS's beam at ``heading`` (> 0), and the OS ahead of the TS's:
+        the signs flip once one has passed the other."""
+        ts = c.ships[k]
+        d = (ts.x - c.p[0], ts.y - c.p[1])
+        return (d[0] * math.cos(heading) + d[1] * math.sin(heading),
+                -d[0] * math.cos(ts.psi) - d[1] * math.sin(ts.psi))
+
+    def _no_port_turn(self, c: "_Step", out: PlannerOutput) -> PlannerOutput:
+        """Rule 17(c): following the route (or keeping clear of an overtaken TS), the OS does not
+        alter course to port of the watched course while a TS crossing from port is on that side;
+        she keeps to 4 deg of it, at the speed she has.
+        Manoeuvres (give way, evade) are left alone: they weigh every duty themselves."""
+        keep_clear = out.mode == "give_way" and self._clearing
+        if not self._port_watch or not (out.mode in ("path", "approach") or keep_clear):
+            return out
+        if out.heading is not None:
+            want = out.heading
+        elif len(out.waypoints):
+            d = out.waypoints[0] - c.p
+            want = math.atan2(d[1], d[0])
+        else:
+            return out
+        watched = []
+        for k, w in self._port_watch.items():
+            ts = c.ships[k]
+            if wrap_angle(math.atan2(ts.y - c.p[1], ts.x - c.p[0]) - w.high) < 0.0:  # on her port side
+                watched.append(w.high)
+        if not watched:
+            return out
+        course = max(watched, key=lambda r: float(wrap_angle(r - c.pose[2])))
+        if wrap_angle(want - course) >= -math.radians(5.0):
+            return out
+        heading = float(wrap_angle(course - math.radians(4.0)))
+        self._path = np.zeros((0, 2))
+        # the speed she has (under way or at rest): a stand-on keeps it too (17(a)(i)); should a
+        # risk come on this course, the tracker's stand-on rule acts when it may (17(a)(ii))
+        speed = self.params.speed if float(np.hypot(*c.v_os)) >= 0.5 * self.params.speed else 0.0
+        return self._out(c, "stand_on", "no alteration to port for a vessel crossing from port (17(c)): "
+                                        "keeping the course", heading=heading, speed=speed)
 
     # -- stage 2: the map the search sees (regions, disks, the trap fix) ---------------------
     def _map(self, c: "_Step") -> None:
@@ -608,8 +716,10 @@ class RecedingHorizonPlanner:
             back = holds((c.p[0], c.p[1], c.ships[k].psi), self.params.speed, duties, self._safe,
                          obstacles=self.obstacles, cell=self.cell, speed0=speed, params=self.params.manoeuvre)
             return tr.passed or back
-        # head-on, crossing: the CPA is behind (the route search, with the TS's region, takes over)
-        return g.range_rate > 0.0
+        # head-on, crossing: the range no longer closes within the risk horizon: the CPA is behind
+        # (the route search, with the TS's region, takes over), or the two run side by side (held,
+        # the manoeuvre would take the OS off the map beside the TS)
+        return not 0.0 < g.tcpa <= self.params.colregs.tcpa_max
 
     def _keep_clear(self, c: "_Step", out: PlannerOutput) -> PlannerOutput:
         """Rule 13(d): an overtaking OS keeps clear until past and clear. The route, which would
@@ -718,6 +828,7 @@ class RecedingHorizonPlanner:
         """Keep the current manoeuvre while it still works and no new TS needs one (each give-way
         encounter gets its own apparent alteration, Rule 8(b)), else choose one (cse1.avoidance)."""
         P = self.params
+        self._clearing = False  # a manoeuvre supersedes the overtaking keep-clear
         duties = [self._duty(c, k) for k in range(len(c.ships)) if self._near(c, k)]
         keep = self._man is not None and self._mode == mode and set(for_ships) <= self._man_for
         if keep:
@@ -818,10 +929,18 @@ class RecedingHorizonPlanner:
                 astar = astar.replace(contact_tol=1e-9)
             try:
                 for kind in kinds:
-                    res = plan(occ, self.cell, start, self.goal, primitives=kind, heuristic=P.heuristic,
+                    new = plan(occ, self.cell, start, self.goal, primitives=kind, heuristic=P.heuristic,
                                activity=c.z, params=astar, record_tree=False)
-                    expanded += res.expanded
-                    if res.found:
+                    expanded += new.expanded
+                    if res is None or (new.found and (not res.found or (new.path_length < 0.75 * res.path_length
+                                                                         and _turning(start[2], new.waypoints) < 1.5 * math.pi))):
+                        res = new
+                    # a loop (the path turns through 270 deg or more): the other primitives may
+                    # turn where these cannot (the straight ones turn on about 8 m, and near the
+                    # map's edge loop round instead of turning 70 deg); theirs is taken if a
+                    # quarter shorter and no loop itself (their tight arcs are harder to follow
+                    # for the GNC loop, a loop on them hardest)
+                    if res.found and _turning(start[2], res.waypoints) < 1.5 * math.pi:
                         break
             except InputError as exc:  # e.g. the start touching a blocked cell
                 self._path = np.zeros((0, 2))
@@ -956,6 +1075,20 @@ class RecedingHorizonPlanner:
 
 
 @dataclass(eq=False)
+class _PortWatch:
+    """A TS crossing from port, watched for Rule 17(c): the OS's highest heading since the watch
+    began (port alterations are measured from it), her heading then and the signs of
+    :meth:`RecedingHorizonPlanner._along` then [rad], and the tracker's count of released rules
+    then (the watch ends with the next release too: the two tests of past and clear differ by
+    the heading they measure the OS's beam from)."""
+
+    high: float
+    onset: float
+    signs: tuple
+    releases: int
+
+
+@dataclass(eq=False)
 class _Step:
     """What one update knows, filled stage by stage."""
 
@@ -977,6 +1110,16 @@ class _Step:
     goal_blocked: bool = False
     z: np.ndarray | None = None
     occ: np.ndarray | None = None
+
+
+def _turning(psi0: float, waypoints) -> float:
+    """The total heading change [rad] along a polyline of waypoints, from the heading ``psi0``."""
+    d = np.diff(np.asarray(waypoints, dtype=float), axis=0)
+    d = d[np.hypot(d[:, 0], d[:, 1]) > 1e-9]
+    if len(d) == 0:
+        return 0.0
+    headings = np.concatenate([[psi0], np.arctan2(d[:, 1], d[:, 0])])
+    return float(np.sum(np.abs(wrap_angle(np.diff(headings)))))
 
 
 def _still_safe(track: np.ndarray, duties, distance: float, params) -> bool:

@@ -752,7 +752,11 @@ def _worker_main(conn, vessel: str) -> None:
             return
         if task is None:
             return
-        conn.send(run_task(task))
+        record = run_task(task)
+        try:
+            conn.send(record)
+        except OSError:  # the parent is gone (interrupted): nothing to report to
+            return
 
 
 class _Worker:

@@ -1007,6 +1007,46 @@ def test_fallback_to_the_other_primitives(monkeypatch):
     assert out.expanded == 14
 
 
+@pytest.mark.parametrize("other, taken", [(1.05, "kinematic"), (1.45, "straight"), (None, "straight"),
+                                          ("loop", "straight")])
+def test_a_loop_searches_the_other_primitives_and_takes_the_shorter(monkeypatch, other, taken):
+    # the straight primitives' path loops (a full turn to starboard before it heads for the
+    # target, 360 deg of turning, 47 m for 30 m): the kinematic primitives are searched too, and
+    # their path is taken when a quarter shorter (1.05 times the straight line, 31.5 m), not when
+    # only a tenth (1.45 times, 43.5 m), nor when they find none or loop themselves (a tight
+    # loop of 33 m)
+    start, goal = (7.5, 19.5, 0.0), (37.5, 19.5)
+    loop = [start[:2], (10.5, 22.5), (7.5, 25.5), (4.5, 22.5), (7.5, 19.5), goal]
+    L_loop = float(np.sum(np.hypot(*np.diff(np.asarray(loop), axis=0).T)))
+
+    def other_path(ratio):  # a dog-leg of ratio times the straight line, or a tight loop
+        if ratio == "loop":
+            return [start[:2], (8.5, 20.5), (7.5, 21.5), (6.5, 20.5), (7.5, 19.5), goal]
+        D = math.dist(start[:2], goal)
+        side = 0.5 * math.sqrt((ratio * D) ** 2 - D**2)
+        return [start[:2], (0.5 * (start[0] + goal[0]), start[1] + side), goal]
+
+    assert planner_mod._turning(start[2], loop) >= 1.5 * math.pi and L_loop == pytest.approx(47.0, abs=0.1)
+    fake = FakeSearch(lambda kind, s: (True, loop) if kind == "straight" else
+                      ((other is not None), other_path(other) if other is not None else None))
+    monkeypatch.setattr(planner_mod, "plan", fake)
+    out = RecedingHorizonPlanner(EMPTY, CELL, goal).update(0.0, start, (0.0, 0.0), *NO_SHIPS)
+    assert [c[0] for c in fake.calls] == ["straight", "kinematic"]
+    np.testing.assert_allclose(out.path, (loop if taken == "straight" else other_path(other))[1:])
+    assert ("kinematic primitives" in out.reason) is (taken == "kinematic")
+    # without the fallback: one search, its loop stands
+    fake.calls.clear()
+    RecedingHorizonPlanner(EMPTY, CELL, goal, PlannerParams(fallback=False)).update(0.0, start, (0.0, 0.0), *NO_SHIPS)
+    assert [c[0] for c in fake.calls] == ["straight"]
+
+
+def test_turning_of_a_polyline():
+    # hand-computed: from North, a right angle to East then back to North: 90 + 90 deg
+    assert planner_mod._turning(0.0, [(0, 0), (0, 1), (1, 1)]) == pytest.approx(math.pi)
+    assert planner_mod._turning(0.0, [(0, 0), (1, 0), (2, 0)]) == pytest.approx(0.0)
+    assert planner_mod._turning(0.0, [(0, 0), (0, 0)]) == 0.0  # no segment
+
+
 def test_fallback_direct_line_when_both_searches_fail(monkeypatch):
     fake = FakeSearch(lambda kind, s: (False, None))
     monkeypatch.setattr(planner_mod, "plan", fake)
@@ -1502,3 +1542,69 @@ def test_thesis_head_on_closed_loop_passes_port_to_port(params):
         assert o.mode == "path" and geometry(eta, v, (ts.x, ts.y, ts.psi), vts).range_rate > 0.0
     else:
         assert set(modes) == {"path", "done"}  # the thesis: regions and hybrid A* alone
+
+
+def test_a_loop_of_the_straight_primitives_near_the_map_edge_gives_way_to_the_shorter_path():
+    # 9 m from the North edge, heading 16 deg, the target 68 deg to port: the straight
+    # primitives (30 deg steps to the cell exit, a turn on about 8 m) cannot turn within the map
+    # and loop 270 deg to starboard; the kinematic ones (R = 2.4 m) turn to port. The planner
+    # takes the shorter of the two (measured in a sweep: the OS circled for minutes)
+    from cse1.hybrid_astar import plan
+
+    start, goal = (31.8, 23.1, math.radians(16.0)), (40.5, 1.5)
+    straight = math.dist(start[:2], goal)
+    P = PlannerParams()
+    loop = plan(EMPTY, CELL, start, goal, primitives="straight", heuristic=P.heuristic,
+                activity=np.zeros(EMPTY.shape), params=P.astar)
+    assert loop.found and loop.path_length > 2.5 * straight  # the case is the one it claims to be
+    pl = RecedingHorizonPlanner(EMPTY, CELL, goal)
+    out = pl.update(0.0, start, (U * math.cos(start[2]), U * math.sin(start[2])), [], np.zeros((0, 2)))
+    pts = np.vstack([start[:2], out.path])
+    assert out.mode == "path"
+    assert np.sum(np.hypot(*np.diff(pts, axis=0).T)) < 1.3 * straight
+    first = math.atan2(*(out.path[0] - start[:2])[::-1])
+    assert alteration(first, start[2]) < 0.0  # it turns to port, towards the target
+
+
+@pytest.mark.parametrize("converge_deg, done", [(0.0, True), (0.3, True), (20.0, False)])
+def test_give_way_ends_when_the_range_no_longer_closes_within_the_risk_horizon(converge_deg, done):
+    # a TS crossing from starboard on a collision course: give way. 30 s later the two run side
+    # by side, 8 m apart: at the same velocity, or converging so slowly (0.3 deg) that the CPA
+    # lies beyond tcpa_max, the manoeuvre has done its work and the route takes over (held, it
+    # took the OS off the map beside the TS in a sweep); converging at 20 deg, it goes on
+    goal = (40.5, 1.5)
+    p0 = np.array([10.0, 20.0])
+    psi0 = math.atan2(goal[1] - p0[1], goal[0] - p0[0])
+    ts_xy = p0 + 12.0 * np.array([math.cos(psi0 + math.pi / 4), math.sin(psi0 + math.pi / 4)])
+    ts = TargetShip(ts_xy[0], ts_xy[1], psi0 - math.pi / 2, R_TS, U)
+    pl = RecedingHorizonPlanner(EMPTY, CELL, goal)
+    first = pl.update(0.0, (*p0, psi0), (U * math.cos(psi0), U * math.sin(psi0)), [ts], [ts_vel(ts)])
+    assert first.mode == "give_way" and first.rules == (E.GIVE_WAY,)
+    h = first.heading
+    assert abs(alteration(h, psi0)) >= math.radians(30.0)
+    p1 = p0 + 30.0 * U * np.array([math.cos(h), math.sin(h)])
+    side = h - math.copysign(math.pi / 2, alteration(h, psi0))  # the TS on the side it was on
+    q = p1 + 8.0 * np.array([math.cos(side), math.sin(side)])
+    psi_ts = h + math.copysign(math.radians(converge_deg), alteration(h, psi0))
+    ts1 = TargetShip(q[0], q[1], psi_ts, R_TS, U)
+    out = pl.update(30.0, (*p1, h), (U * math.cos(h), U * math.sin(h)), [ts1], [ts_vel(ts1)])
+    assert out.rules == (E.GIVE_WAY,)  # the rule holds (not past and clear) ...
+    assert (out.mode != "give_way") is done, out.reason  # ... the manoeuvre ends or not
+
+
+@pytest.mark.parametrize("case", [378, 961, "imazu_19"])
+def test_no_port_turn_for_a_vessel_crossing_from_port_whatever_the_tracker_holds(case):
+    # encounters of the compliance benchmark (one TS, seed 0; Imazu 19) in which the evaluator
+    # saw a crossing from port begin where the planner's tracker had none (after an overtaking;
+    # after a release, re-armed at the safe distance; after a rule the tracker took up at the
+    # border of the risk test, at TCPA = 180.0 s, which the evaluator never saw) and the route
+    # turned the OS 10 deg to port: the 17(c) watch keeps her course, and every rule passes
+    from cse1.compliance import evaluate_run
+    from cse1.runner import run
+    from cse1.sweep import SweepSpec, encounter_scenario
+
+    sc = case if isinstance(case, str) else encounter_scenario(SweepSpec(n=1000, seed=0, ships=1), case)
+    log = run(sc, vessel="kinematic")
+    ev = evaluate_run(log)
+    assert "crossing-stand-on" in [e.type for e in ev.encounters]
+    assert log.outcome.reached and ev.compliant, ev.summary()
