@@ -9,7 +9,9 @@ set -euo pipefail
 missing=()
 if [ -n "${CSE1_ASSUME_MISSING:-}" ]; then
   read -r -a missing <<< "$CSE1_ASSUME_MISSING"
-elif ! ldconfig -p 2>/dev/null | grep -q 'libOSMesa\.so'; then
+elif ! grep -q 'libOSMesa\.so' <<< "$(ldconfig -p 2>/dev/null || true)"; then
+  # (not "ldconfig -p | grep -q": with pipefail, grep's early exit can kill ldconfig with
+  # SIGPIPE, and the failed pipeline read as "missing" on a busy machine)
   missing+=(libosmesa6)
 fi
 if [ ${#missing[@]} -eq 0 ]; then
