@@ -337,6 +337,27 @@ def test_tracker_holds_while_range_opening_but_inside_clear_range():
     assert tr.released
 
 
+def test_tracker_counts_releases_but_not_losing_sight_and_reports_an_overtaking():
+    tr = EncounterTracker()
+    clear = tr.params.clear_range
+    assert tr.update(*scene(5.0, 10.0, 180.0)) is E.HEAD_ON and not tr.overtaking
+    assert tr.update(*scene(160.0, clear + 0.05, 180.0)) is E.NONE  # past and clear
+    assert tr.releases == 1
+    # released: a head-on with a CPA of 3.4 m (10 sin 20 deg) re-arms a fresh tracker, not this one
+    assert EncounterTracker().update(*scene(20.0, 10.0, 180.0)) is E.HEAD_ON
+    assert tr.update(*scene(20.0, 10.0, 180.0)) is E.NONE
+    assert tr.update(*scene(0.0, 20.5, 180.0)) is E.NONE and tr.releases == 1  # out of sight: no release
+    assert tr.update(*scene(20.0, 10.0, 180.0)) is E.HEAD_ON  # seen afresh: a new rule
+    assert tr.update(*scene(0.0, 20.5, 180.0)) is E.NONE and tr.releases == 1  # lost from sight, not let go
+    # an overtaking (the OS's): the property says so while the rule holds
+    os0, v_os = np.array([0.0, 0.0, 0.0]), np.array([0.2, 0.0])
+    ts0, v_ts = np.array([8.0, 2.0, 0.0]), np.array([0.05, 0.0])
+    ot = EncounterTracker()
+    assert ot.update(*_straight(os0, v_os, ts0, v_ts, 0.0)) is E.OVERTAKING_PORT and ot.overtaking
+    tr.reset()
+    assert tr.releases == 0 and not tr.overtaking
+
+
 def test_tracker_own_turn_cannot_fake_the_release():
     # head-on; the OS then turns 120 deg to starboard, so that the TS, which has not moved past
     # it, bears abaft the OS's *current* beam and the range opens beyond clear_range
