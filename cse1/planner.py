@@ -532,7 +532,8 @@ class RecedingHorizonPlanner:
 
     def _watch_distance(self, k: int) -> float:
         """The CPA below which TS k crossing from port is watched: the risk distance; after a
-        release, as the tracker and the evaluator re-arm, the safe distance — unless the risk of
+        release, the safe distance at which the tracker and the evaluator re-arm, plus L (their
+        CPAs differ by a metre while the OS gathers way or turns) — unless the risk of
         the released rule was seen at one update only (taken up at the border of the risk test,
         e.g. at TCPA = 180.0 s, and gone with the OS's next turn), which the evaluator, sampling
         the tracks more finely, may not have seen: its first encounter comes later, at the risk
