@@ -60,6 +60,7 @@ __all__ = [
     "classify",
     "RegionParams",
     "avoidance_region",
+    "beam_offsets",
     "disk_cells",
     "escape_corridor",
     "geometry",
@@ -346,6 +347,17 @@ def _classify_geometry(g: Geometry, p: ColregsParams, dcpa_max: float | None = N
     return Encounter.STAND_ON
 
 
+def beam_offsets(os_pose, ts_pose, heading_os: float) -> tuple[float, float]:
+    """The two beam tests of past and clear [m]: the OS's position along the TS's heading (> 0:
+    ahead of the TS's beam) and the TS's along ``heading_os`` [rad] (> 0: ahead of the OS's
+    beam, taken at that heading so that the OS's own turns cannot flip it). A sign that changes
+    since an onset means one ship has passed the other's beam."""
+    dx, dy = float(ts_pose[0]) - float(os_pose[0]), float(ts_pose[1]) - float(os_pose[1])
+    psi_t = float(ts_pose[2])
+    return (-(dx * math.cos(psi_t) + dy * math.sin(psi_t)),
+            dx * math.cos(heading_os) + dy * math.sin(heading_os))
+
+
 class EncounterTracker:
     """The active rule with respect to one TS, held until past and clear (4.2.5).
 
@@ -413,14 +425,6 @@ class EncounterTracker:
         self._opened = False
         self._signs = (0.0, 0.0)
 
-    @staticmethod
-    def _along(os_pose, ts_pose, heading_os: float) -> tuple[float, float]:
-        """(OS along the TS's heading, TS along ``heading_os``) [m]: the two beam tests."""
-        dx, dy = float(ts_pose[0]) - float(os_pose[0]), float(ts_pose[1]) - float(os_pose[1])
-        psi_t = float(ts_pose[2])
-        return (-(dx * math.cos(psi_t) + dy * math.sin(psi_t)),
-                dx * math.cos(heading_os) + dy * math.sin(heading_os))
-
     def _renew(self, g: Geometry, os_pose, ts_pose, opening: bool) -> None:
         """A held rule begins anew (a new onset) when, after the range had opened to within L/2 of
         ``dcpa_max``, a new risk closer than ``rearm_distance`` comes: the evaluator, sampling
@@ -434,7 +438,7 @@ class EncounterTracker:
 
     def _onset(self, g: Geometry, os_pose, ts_pose) -> None:
         self.onset, self.onset_heading, self.passed, self._opened = g, float(os_pose[2]), False, False
-        along = self._along(os_pose, ts_pose, self.onset_heading)
+        along = beam_offsets(os_pose, ts_pose, self.onset_heading)
         self._signs = tuple(math.copysign(1.0, a) for a in along)
 
     @property
@@ -475,7 +479,7 @@ class EncounterTracker:
         if g.range > p.detection_radius:
             self.released = False
         if self.state is not Encounter.NONE:
-            along = self._along(os_pose, ts_pose, self.onset_heading)
+            along = beam_offsets(os_pose, ts_pose, self.onset_heading)
             flipped = any(math.copysign(1.0, a) != s for a, s in zip(along, self._signs))
             self.passed = self.passed or flipped
             opening = g.range_rate > 0.0

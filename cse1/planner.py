@@ -34,6 +34,7 @@ from .colregs import (
     EncounterTracker,
     RegionParams,
     avoidance_region,
+    beam_offsets,
     disk_cells,
     escape_corridor,
     geometry,
@@ -498,7 +499,7 @@ class RecedingHorizonPlanner:
             if w is not None:
                 if wrap_angle(c.pose[2] - w.high) > 0.0:
                     w.high = float(c.pose[2])
-                passed = any(math.copysign(1.0, a) != s for a, s in zip(self._along(c, k, w.onset), w.signs))
+                passed = any(math.copysign(1.0, a) != s for a, s in zip(self._beams(c, k, w.onset), w.signs))
                 opening = g.range_rate > 0.0
                 let_go = self._trackers[k].releases > w.releases  # the tracker let a rule go since
                 if let_go or (opening and (g.range >= C.dcpa_max or (passed and g.range > C.clear_range))):
@@ -513,8 +514,13 @@ class RecedingHorizonPlanner:
             held = tracker.overtaking or c.rules[k] not in (Encounter.NONE, Encounter.STAND_ON)
             if crossing and not held and self._risk_any_speed(c, k) < self._watch_distance(k):
                 psi = float(c.pose[2])
-                signs = tuple(math.copysign(1.0, a) for a in self._along(c, k, psi))
+                signs = tuple(math.copysign(1.0, a) for a in self._beams(c, k, psi))
                 self._port_watch[k] = _PortWatch(high=psi, onset=psi, signs=signs, releases=tracker.releases)
+
+    @staticmethod
+    def _beams(c: "_Step", k: int, heading: float) -> tuple[float, float]:
+        ts = c.ships[k]
+        return beam_offsets(c.pose, (ts.x, ts.y, ts.psi), heading)
 
     def _risk_any_speed(self, c: "_Step", k: int) -> float:
         """The smallest straight-line CPA [m] with TS k within tcpa_max (inf if none) for the OS
@@ -540,15 +546,6 @@ class RecedingHorizonPlanner:
         distance."""
         C = self.params.colregs
         return C.rearm_distance + LENGTH if self._trackers[k].released and self._risky[k] > 1 else C.dcpa_max
-
-    @staticmethod
-    def _along(c: "_Step", k: int, heading: float) -> tuple[float, float]:
-        """The TS ahead of the OS's beam at ``heading`` (> 0), and the OS ahead of the TS's:
-        the signs flip once one has passed the other."""
-        ts = c.ships[k]
-        d = (ts.x - c.p[0], ts.y - c.p[1])
-        return (d[0] * math.cos(heading) + d[1] * math.sin(heading),
-                -d[0] * math.cos(ts.psi) - d[1] * math.sin(ts.psi))
 
     def _no_port_turn(self, c: "_Step", out: PlannerOutput) -> PlannerOutput:
         """Rule 17(c): following the route (or keeping clear of an overtaken TS), the OS does not
@@ -1079,7 +1076,7 @@ class RecedingHorizonPlanner:
 class _PortWatch:
     """A TS crossing from port, watched for Rule 17(c): the OS's highest heading since the watch
     began (port alterations are measured from it), her heading then and the signs of
-    :meth:`RecedingHorizonPlanner._along` then [rad], and the tracker's count of released rules
+    :func:`cse1.colregs.beam_offsets` then [rad], and the tracker's count of released rules
     then (the watch ends with the next release too: the two tests of past and clear differ by
     the heading they measure the OS's beam from)."""
 

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from cse1.colregs import ColregsParams, Encounter, EncounterTracker, classify, geometry
+from cse1.colregs import ColregsParams, Encounter, EncounterTracker, beam_offsets, classify, geometry
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
 
 E = Encounter
@@ -670,3 +670,13 @@ def test_a_held_rule_begins_anew_after_the_range_opened_near_the_risk_distance()
     tr2.update((0.0, 0.0, 0.0), (0.2, 0.0), (10.0, 1.0, 0.0), (0.05, 0.0))
     tr2.update(*s)
     assert tr2.renewed == 0
+
+
+def test_beam_offsets_hand_computed():
+    # TS 3 m North and 4 m East of the OS, heading East; the OS heading North
+    os_pose, ts_pose = (0.0, 0.0, 0.0), (3.0, 4.0, math.pi / 2)
+    os_along_ts, ts_along_os = beam_offsets(os_pose, ts_pose, 0.0)
+    assert os_along_ts == pytest.approx(-4.0)  # the OS is 4 m abaft the TS's beam
+    assert ts_along_os == pytest.approx(3.0)  # the TS is 3 m ahead of the OS's beam
+    # measured at the heading given, not the OS's own: an OS turned East sees the TS 4 m ahead
+    assert beam_offsets(os_pose, ts_pose, math.pi / 2)[1] == pytest.approx(4.0)
