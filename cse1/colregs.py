@@ -708,6 +708,8 @@ def avoidance_region(
     ts_speed: float,
     ts_radius: float,
     params: RegionParams = RegionParams(),
+    *,
+    distance: float | None = None,
 ) -> AvoidanceRegion | None:
     """The adaptive avoidance region a rule demands (4.2.5), or None (SO, NONE).
 
@@ -722,11 +724,14 @@ def avoidance_region(
     ts_speed, ts_radius : float
         TS speed [m/s] (>= 0) and disk radius [m] (> 0).
     params : RegionParams
+    distance : float, optional
+        The distance d [m] that sizes the region; default |Delta p| of the poses. A smaller d
+        gives the region the OS will meet when closer (the planner's overtaking goal, docs/colregs.md).
 
     Returns
     -------
     AvoidanceRegion or None
-        With d = |Delta p| = |Delta p_1| (4.2.20), c = r_ts + clearance(rule), the OS position
+        With d = |Delta p| = |Delta p_1| (4.2.20) unless ``distance`` is given, c = r_ts + clearance(rule), the OS position
         (x_o, y_o) in {t}:
 
         ======  ===================================  ==========================================
@@ -761,6 +766,8 @@ def avoidance_region(
         return None
     dp = p2[:2] - p1[:2]
     d = float(math.hypot(dp[0], dp[1]))  # = |Delta p_1| = |R(psi_1)^T Delta p| (4.2.20)
+    if distance is not None:
+        d = checks.non_negative(distance, "distance", "m")
     c = r_ts + params.clearance(rule)
     if rule is Encounter.HEAD_ON:
         closing = U + Uts

@@ -71,6 +71,9 @@ _RULES_WITH_REGION = (
 )
 
 
+_OVERTAKING = (Encounter.OVERTAKING_PORT, Encounter.OVERTAKING_STARBOARD)
+
+
 def _with_region(rules) -> tuple:
     """The rules that shape the map (stand-on and none do not: keep course and speed)."""
     return tuple(r if r in _RULES_WITH_REGION else Encounter.NONE for r in rules)
@@ -600,9 +603,8 @@ class RecedingHorizonPlanner:
             raw |= disk
             owners.append((disk, ts))
             if rule in _RULES_WITH_REGION:
-                reg = avoidance_region(rule, c.pose, P.speed, (ts.x, ts.y, ts.psi), ts.speed, ts.radius, P.regions)
+                reg, cells = self._region(c, ts, rule)
                 regions.append(reg)
-                cells = reg.cells(shape, self.cell, P.regions.rasterise)
                 raw |= cells
                 owners.append((cells, ts))
         # the cells the OS is in, and those within the search's start clearance (not static ones)
@@ -621,6 +623,43 @@ class RecedingHorizonPlanner:
                 blocked &= ~corridor
         c.regions, c.raw, c.blocked, c.own, c.owners = tuple(regions), raw, blocked, own, owners
         c.inside, c.escape_failed = inside, escape_failed
+
+    def _region(self, c: "_Step", ts: TargetShip, rule: Encounter) -> tuple[AvoidanceRegion, np.ndarray]:
+        """TS's avoidance region (4.2.5) and its cells. An overtaking region sized by the
+        OS's distance d covers the track ahead as far as the TS runs while the OS catches up,
+        and d to the blocked side: with the target there the OS held back, d grew, and the
+        target never came free (a slow TS on the route to it). Where the region covers a
+        target on the TS's track ahead or on the OS's passing side, it is sized by the largest
+        d' <= d that leaves the target free (the region the OS meets when closer), if one
+        does; else it stands (the TS is at the target, or the target lies on the blocked
+        side: the OS must cross the TS's track, astern, Rule 13)."""
+        P = self.params
+        args = (rule, c.pose, P.speed, (ts.x, ts.y, ts.psi), ts.speed, ts.radius, P.regions)
+        reg = avoidance_region(*args)
+        cells = reg.cells(self.obstacles.shape, self.cell, P.regions.rasterise)
+        if rule not in _OVERTAKING or not cells[self.goal_cell]:
+            return reg, cells
+        y_goal = float(reg.to_ts_frame(self.goal)[0, 1])  # + starboard of the TS
+        if (y_goal > -reg.y_port) if rule is Encounter.OVERTAKING_PORT else (y_goal < -reg.y_stbd):
+            return reg, cells  # beyond the track band, on the blocked side
+
+        def covers(d: float) -> tuple[bool, AvoidanceRegion, np.ndarray]:
+            r = avoidance_region(*args, distance=d)
+            m = r.cells(self.obstacles.shape, self.cell, P.regions.rasterise)
+            return bool(m[self.goal_cell]), r, m
+
+        hit, lo, lo_cells = covers(0.0)
+        if hit:
+            return reg, cells
+        a, b = 0.0, math.hypot(ts.x - c.p[0], ts.y - c.p[1])
+        for _ in range(12):  # the region grows with d: bisect for the largest d' that leaves it free
+            mid = 0.5 * (a + b)
+            hit, r, m = covers(mid)
+            if hit:
+                b = mid
+            else:
+                a, lo, lo_cells = mid, r, m
+        return lo, lo_cells
 
     @staticmethod
     def _nearest_owner(c: "_Step", owners, own) -> TargetShip:
@@ -658,7 +697,7 @@ class RecedingHorizonPlanner:
         pending = [k for k in give if not self._gave_way[k]]
         if pending:
             return self._manoeuvre(c, "give_way", "giving way (Rules 8, 13-16)", for_ships=pending)
-        overtaking = [k for k in give if c.rules[k] in (Encounter.OVERTAKING_PORT, Encounter.OVERTAKING_STARBOARD)]
+        overtaking = [k for k in give if c.rules[k] in _OVERTAKING]
         if not stand:
             self._hold_heading_so = None
             if overtaking:
@@ -709,7 +748,7 @@ class RecedingHorizonPlanner:
                 return False  # not yet apparent: half the speed shed (Rule 8(b))
         elif abs(float(wrap_angle(c.pose[2] - tr.onset_heading))) < APPARENT:
             return False  # not yet apparent: the alteration since the onset (Rule 8(b))
-        if c.rules[k] in (Encounter.OVERTAKING_PORT, Encounter.OVERTAKING_STARBOARD):
+        if c.rules[k] in _OVERTAKING:
             duties = [self._duty(c, m) for m in range(len(c.ships)) if self._near(c, m)]
             back = holds((c.p[0], c.p[1], c.ships[k].psi), self.params.speed, duties, self._safe,
                          obstacles=self.obstacles, cell=self.cell, speed0=speed, params=self.params.manoeuvre)
@@ -738,16 +777,23 @@ class RecedingHorizonPlanner:
         side = side or self._overtaking_side(c) or 1.0
         duties = [self._duty(c, m) for m in range(len(c.ships)) if self._near(c, m)]
         speed0 = float(np.hypot(*c.v_os))
+        # the route's own heading is judged up to the OS's arrival at the target, where the run
+        # ends (a target on an overtaken TS's track ahead is reached well clear of it)
+        arrival = self._arrival_time(c)
+        m = P.manoeuvre
+        last_leg = m if arrival >= m.horizon else m.replace(horizon=max(arrival, m.step),
+                                                           near_horizon=max(min(m.near_horizon, arrival), m.step))
         for j in range(19):
             heading = float(wrap_angle(want + side * math.radians(5.0 * j)))
             target = self._safe + (1.0 if self._clearing and j == 0 else 0.5) * LENGTH
-            if self._no_risk_on(c, heading, target) and holds(
+            if self._no_risk_on(c, heading, target, arrival if j == 0 else math.inf) and holds(
                     (c.p[0], c.p[1], heading), P.speed, duties, self._safe, target_distance=target,
-                    obstacles=self.obstacles, cell=self.cell, speed0=speed0, params=P.manoeuvre):
+                    obstacles=self.obstacles, cell=self.cell, speed0=speed0, params=last_leg if j == 0 else m):
                 break
-        else:
-            self._clearing = False
-            return out
+        else:  # no heading within 90 deg of the route's keeps clear: the manoeuvre that does
+            ships = [k for k, r in enumerate(c.rules) if self._near(c, k) and r in _OVERTAKING]
+            return self._manoeuvre(c, "give_way", "overtaking: keeping clear until past and clear (Rule 13(d)); "
+                                                  "no heading near the route's does", for_ships=ships)
         if j == 0:
             self._clearing = False
             return out
@@ -756,17 +802,33 @@ class RecedingHorizonPlanner:
         return self._out(c, "give_way", "overtaking: keeping clear until past and clear (Rule 13(d)): the route's "
                                         f"heading would close on the TS; {5 * j} deg off it", heading=heading, speed=P.speed)
 
-    def _no_risk_on(self, c: "_Step", heading: float, distance: float) -> bool:
+    def _arrival_time(self, c: "_Step") -> float:
+        """Time [s] to the target along the rest of the route at the cruise speed (inf when the
+        route does not end there)."""
+        rest = np.vstack([c.p[None, :], self._path[self._k:]])
+        if len(rest) < 2 or math.hypot(*(rest[-1] - np.asarray(self.goal))) > self.params.acceptance:
+            return math.inf
+        return float(np.sum(np.hypot(*np.diff(rest, axis=0).T))) / self.params.speed
+
+    def _no_risk_on(self, c: "_Step", heading: float, distance: float, until: float = math.inf) -> bool:
         """On ``heading`` at the cruise speed, no TS in the detection radius comes closer than
         ``distance`` [m] within the risk horizon ``tcpa_max`` (the straight-line CPA: the test by
-        which a risk of collision begins)."""
+        which a risk of collision begins) and before ``until`` [s] (the OS's arrival at the
+        target, where the run ends: reaching it well astern of an overtaken TS whose track runs
+        through it is no risk)."""
         v = self.params.speed * np.array([math.cos(heading), math.sin(heading)])
         for k in range(len(c.ships)):
             if not self._near(c, k):
                 continue
             ts = c.ships[k]
             g = geometry((c.p[0], c.p[1], heading), v, (ts.x, ts.y, ts.psi), c.vel[k])
-            if 0.0 < g.tcpa <= self.params.colregs.tcpa_max and g.dcpa < distance:
+            if not 0.0 < g.tcpa <= self.params.colregs.tcpa_max:
+                continue
+            closest = g.dcpa
+            if g.tcpa > until:  # the range still closing at the arrival: the distance then
+                rel = np.array([ts.x - c.p[0], ts.y - c.p[1]]) + (c.vel[k] - v) * until
+                closest = float(np.hypot(*rel))
+            if closest < distance:
                 return False
         return True
 
@@ -810,7 +872,7 @@ class RecedingHorizonPlanner:
             duty = "head-on"
         elif rule is Encounter.GIVE_WAY:
             duty = "crossing"
-        elif rule in (Encounter.OVERTAKING_PORT, Encounter.OVERTAKING_STARBOARD):
+        elif rule in _OVERTAKING:
             duty = "overtaking"
         elif rule is Encounter.STAND_ON:
             o = self.params.colregs.overtaking_bearing

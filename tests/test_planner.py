@@ -1471,6 +1471,126 @@ def test_overtaking_keeps_clear_until_past_and_clear(u_ts):
     assert ev.compliant, ev.summary()
 
 
+def test_overtaking_keep_clear_without_a_heading_takes_a_manoeuvre(monkeypatch):
+    # when no heading within 90 deg of the route's keeps clear of the overtaken TS, the OS took
+    # the route as it was, straight at the TS (two_ts r00030 ran into it). Forced here: every
+    # heading reads as closing; the OS then takes the manoeuvre that keeps clear (an apparent
+    # alteration whose predicted track keeps the TS beyond the safe distance), never the route
+    psi = math.atan2(1.5 - 40.5, 40.5 - 1.5)
+    start, goal, u_ts = (1.5, 40.5, psi), (40.5, 1.5), 0.06
+    d = np.array([math.cos(psi), math.sin(psi)])
+    ts0 = np.array(start[:2]) + 12.0 * d
+
+    def ships(t):
+        x, y = ts0 + u_ts * t * d
+        ts = TargetShip(x, y, psi, R_TS, u_ts)
+        return [ts], [ts_vel(ts)]
+
+    pl = RecedingHorizonPlanner(EMPTY, CELL, goal)
+    outs, track = drive(pl, start, ships=ships, T=60.0, h=0.1, every=5)
+    assert outs[0].mode == "give_way" and outs[-1].mode == "path"  # gave way, back on the route
+    monkeypatch.setattr(RecedingHorizonPlanner, "_no_risk_on", lambda self, *a, **k: False)
+    t, x, y, h_os, u = track[-1]
+    (ts,), (v,) = ships(t)
+    out = pl.update(t + 0.5, (x, y, h_os), (u * math.cos(h_os), u * math.sin(h_os)), [ts], [v])
+    assert out.rules[0] in (E.OVERTAKING_PORT, E.OVERTAKING_STARBOARD)
+    assert out.mode == "give_way" and "no heading near the route's does" in out.reason
+    check_manoeuvre(out, (x, y, h_os), ts, speed0=u)
+
+
+@pytest.mark.parametrize("before", [8.0, 12.0])
+def test_overtaking_keep_clear_ends_at_the_target(before):
+    # a TS 8 or 12 m short of the target on the OS's route, at 0.4 U: the OS reaches the target
+    # (where the run ends) before she comes up with it. The straight-line CPA of her course lies
+    # beyond the target; up to the target the TS stays clear of her, so the route is followed
+    # (the keep-clear turned her 5-10 deg off it for 10-25 s, on a line that ran past the
+    # target). Checked here on the course to the target at every update: the distance to the TS
+    # until the arrival stays above the safe distance + L/2; and the evaluator finds the run compliant
+    from cse1.compliance import Track, evaluate
+
+    psi = math.atan2(1.5 - 40.5, 40.5 - 1.5)
+    start, goal, u_ts = (1.5, 40.5, psi), (40.5, 1.5), 0.08
+    d = np.array([math.cos(psi), math.sin(psi)])
+    ts0 = np.array(goal) - before * d
+
+    def ships(t):
+        x, y = ts0 + u_ts * t * d
+        ts = TargetShip(x, y, psi, R_TS, u_ts)
+        return [ts], [ts_vel(ts)]
+
+    pl = RecedingHorizonPlanner(EMPTY, CELL, goal)
+    outs, track = drive(pl, start, ships=ships, T=600.0, h=0.1, every=5)
+    assert outs[-1].mode == "done"
+    assert not any("keeping clear" in o.reason for o in outs)
+    for o in outs:
+        if o.mode != "path" or o.rules[0] not in (E.OVERTAKING_PORT, E.OVERTAKING_STARBOARD):
+            continue
+        k = int(round(o.t / 0.1))
+        p = track[k, 1:3]
+        run = float(np.hypot(*(np.array(goal) - p)))
+        t = np.linspace(0.0, run / U, 200)
+        os_xy = p + (np.array(goal) - p) / run * (U * t)[:, None]
+        ts_xy = ts0 + u_ts * (o.t + t)[:, None] * d
+        assert np.hypot(*(os_xy - ts_xy).T).min() >= SAFE + L / 2, o.t
+    t = track[:, 0]
+    v = track[:, 4:5] * np.column_stack([np.cos(track[:, 3]), np.sin(track[:, 3])])
+    p_ts = ts0 + u_ts * t[:, None] * d
+    ev = evaluate(Track(t, track[:, 1:3], track[:, 3], v),
+                  [Track(t, p_ts, np.full(t.size, psi), np.tile(u_ts * d, (t.size, 1)))])
+    assert ev.compliant, ev.summary()
+
+
+@pytest.mark.parametrize("ts_x, goal_y, blocked", [(32.5, 19.5, False), (33.5, 19.5, False), (36.5, 19.5, True),
+                                                   (32.5, 25.5, True)])
+def test_overtaking_region_leaves_the_target_free_where_it_can(ts_x, goal_y, blocked):
+    # a slow TS ahead on the route to the target, 5 and 4 m short of it: sized by the OS's
+    # distance (16 and 17 m) its overtaking region covers the target's cell, and the OS held
+    # back for ever (the region grows as she waits). The planner sizes it by the distance at
+    # which it just leaves the target free (the region she meets when closer) and plans; 1 m
+    # short of the target, no region leaves it free: the target cell is blocked. Nor with the
+    # target 6 m to the TS's starboard, the side OT_p closes: the OS would have to cross the
+    # TS's track ahead of it to get there (Rule 13); she waits to cross astern
+    from cse1.colregs import avoidance_region
+
+    goal, pose, u_ts = (37.5, goal_y), (16.5, 19.5, 0.0), 0.06
+    cell = (12, int(goal_y // 3))
+    ts = TargetShip(ts_x, 19.5, 0.0, R_TS, u_ts)
+    full = avoidance_region(E.OVERTAKING_PORT, pose, U, (ts.x, ts.y, ts.psi), u_ts, R_TS, RegionParams())
+    assert full.cells(EMPTY.shape, CELL)[cell]  # the target's cell: covered
+    pl = RecedingHorizonPlanner(EMPTY, CELL, goal, THESIS_FIX)
+    out = pl.update(0.0, pose, (U, 0.0), [ts], [(u_ts, 0.0)])
+    assert out.rules == (E.OVERTAKING_PORT,) and len(out.regions) == 1
+    reg = out.regions[0]
+    if blocked:
+        assert out.mode == "dp" and out.reason == "the target cell is blocked"
+        assert (reg.x_fore, reg.y_stbd) == (full.x_fore, full.y_stbd)
+        return
+    assert out.mode == "path" and not out.blocked[cell]
+    assert not hits_cells(polyline_samples(plan_polyline(out)), out.blocked)
+    # a smaller region of the same kind: the same aft edge and port side, its bow edge at the
+    # target's cell centre (the largest that leaves it free, to the bisection's few mm)
+    assert (reg.rule, reg.x_aft, reg.y_port) == (full.rule, full.x_aft, full.y_port)
+    assert goal[0] - ts_x - 0.01 < reg.x_fore < goal[0] - ts_x <= full.x_fore
+    assert reg.y_stbd < full.y_stbd
+
+
+def test_avoidance_region_sized_by_a_given_distance():
+    # OT_p by hand: c = r_ts + L, the bow edge c + U_ts t with t = d / (U - U_ts) up to the 60 s
+    # horizon, the starboard side c + max(d, c) (the OS on the TS's track: y_o = 0)
+    from cse1.colregs import avoidance_region
+
+    c = R_TS + L
+    for d in (0.0, 4.0, 10.0):
+        r = avoidance_region(E.OVERTAKING_PORT, (0.0, 0.0, 0.0), 0.2, (15.0, 0.0, 0.0), 0.05, R_TS, distance=d)
+        assert r.x_fore == pytest.approx(c + 0.05 * min(d / 0.15, 60.0))
+        assert r.y_stbd == pytest.approx(c + max(d, c))
+    same = avoidance_region(E.OVERTAKING_PORT, (0.0, 0.0, 0.0), 0.2, (15.0, 0.0, 0.0), 0.05, R_TS, distance=15.0)
+    own = avoidance_region(E.OVERTAKING_PORT, (0.0, 0.0, 0.0), 0.2, (15.0, 0.0, 0.0), 0.05, R_TS)
+    assert same == own
+    with pytest.raises(ParameterError, match="distance"):
+        avoidance_region(E.OVERTAKING_PORT, (0.0, 0.0, 0.0), 0.2, (15.0, 0.0, 0.0), 0.05, R_TS, distance=-1.0)
+
+
 @pytest.mark.parametrize("params", [PlannerParams(speed=0.2), THESIS.replace(speed=0.2)],
                          ids=["default", "thesis"])
 def test_thesis_head_on_closed_loop_passes_port_to_port(params):
