@@ -482,8 +482,7 @@ class RecedingHorizonPlanner:
                 if rules[-1] is not Encounter.NONE:
                     self._risky[k] = 0
             g = tr.last_geometry
-            if rules[-1] is not Encounter.NONE and 0.0 < g.tcpa <= self.params.colregs.tcpa_max \
-                    and g.dcpa < self.params.colregs.dcpa_max:
+            if rules[-1] is not Encounter.NONE and self._ahead(g) and g.dcpa < self.params.colregs.dcpa_max:
                 self._risky[k] += 1
         c.rules, c.geos = tuple(rules), geos
         self._watch_port(c)
@@ -535,9 +534,18 @@ class RecedingHorizonPlanner:
         for u in {0.0, float(np.hypot(*c.v_os)), self.params.speed}:
             v = (u * math.cos(psi), u * math.sin(psi))
             g = geometry(c.pose, v, (ts.x, ts.y, ts.psi), c.vel[k])
-            if 0.0 < g.tcpa <= self.params.colregs.tcpa_max:
+            if self._ahead(g):
                 best = min(best, g.dcpa)
         return best
+
+    def _ahead(self, g) -> bool:
+        """The CPA of ``g`` (a cse1.colregs.Geometry) lies ahead within the risk horizon tcpa_max."""
+        return 0.0 < g.tcpa <= self.params.colregs.tcpa_max
+
+    def _kept_speed(self, c: "_Step") -> float:
+        """The speed a kept course is held at [m/s]: the cruise speed under way (at least half
+        of it), else at rest."""
+        return self.params.speed if float(np.hypot(*c.v_os)) >= 0.5 * self.params.speed else 0.0
 
     def _watch_distance(self, k: int) -> float:
         """The CPA below which TS k crossing from port is watched: the risk distance; after a
@@ -579,9 +587,8 @@ class RecedingHorizonPlanner:
         self._path = np.zeros((0, 2))
         # the speed she has (under way or at rest): a stand-on keeps it too (17(a)(i)); should a
         # risk come on this course, the tracker's stand-on rule acts when it may (17(a)(ii))
-        speed = self.params.speed if float(np.hypot(*c.v_os)) >= 0.5 * self.params.speed else 0.0
         return self._out(c, "stand_on", "no alteration to port for a vessel crossing from port (17(c)): "
-                                        "keeping the course", heading=heading, speed=speed)
+                                        "keeping the course", heading=heading, speed=self._kept_speed(c))
 
     # -- stage 2: the map the search sees (regions, disks, the trap fix) ---------------------
     def _map(self, c: "_Step") -> None:
@@ -706,8 +713,7 @@ class RecedingHorizonPlanner:
             return None
         if self._hold_heading_so is None or self._mode != "stand_on":
             self._hold_heading_so = float(c.pose[2])  # keep the course she has now ...
-            speed = float(np.hypot(*c.v_os))  # ... and the speed: under way, or at rest
-            self._hold_speed_so = self.params.speed if speed >= 0.5 * self.params.speed else 0.0
+            self._hold_speed_so = self._kept_speed(c)  # ... and the speed: under way, or at rest
         for k in stand:
             g = c.geos[k]
             self._permitted[k] = self._permitted[k] or self._may_act(c, k)
@@ -756,7 +762,7 @@ class RecedingHorizonPlanner:
         # head-on, crossing: the range no longer closes within the risk horizon: the CPA is behind
         # (the route search, with the TS's region, takes over), or the two run side by side (held,
         # the manoeuvre would take the OS off the map beside the TS)
-        return not 0.0 < g.tcpa <= self.params.colregs.tcpa_max
+        return not self._ahead(g)
 
     def _keep_clear(self, c: "_Step", out: PlannerOutput) -> PlannerOutput:
         """Rule 13(d): an overtaking OS keeps clear until past and clear. The route, which would
@@ -822,7 +828,7 @@ class RecedingHorizonPlanner:
                 continue
             ts = c.ships[k]
             g = geometry((c.p[0], c.p[1], heading), v, (ts.x, ts.y, ts.psi), c.vel[k])
-            if not 0.0 < g.tcpa <= self.params.colregs.tcpa_max:
+            if not self._ahead(g):
                 continue
             closest = g.dcpa
             if g.tcpa > until:  # the range still closing at the arrival: the distance then
@@ -837,7 +843,7 @@ class RecedingHorizonPlanner:
         risk still there)."""
         g, R, C = c.geos[k], self.params.regions, self.params.colregs
         soon = g.range <= R.stand_on_act_range or 0.0 < g.tcpa <= R.stand_on_act_time
-        return soon and 0.0 < g.tcpa <= C.tcpa_max and g.dcpa < C.dcpa_max
+        return soon and self._ahead(g) and g.dcpa < C.dcpa_max
 
     def _cpa_safe(self, c: "_Step", k: int) -> bool:
         """The predicted CPA with TS k keeps the safe distance with a margin of L."""
