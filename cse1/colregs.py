@@ -499,6 +499,24 @@ class EncounterTracker:
         self.last_geometry = g
         return self.state
 
+    def take_side(self, os_pose, ts_pose, band: float) -> Encounter:
+        """A held overtaking passes on the side the OS is on: OT_p becomes OT_s once the OS is
+        more than ``band`` [m] to the TS's starboard of its track (and the mirror). Rule 13
+        leaves the side to the overtaking vessel; an OS put on the other side (by a give-way
+        action for another TS) would otherwise face a closed side that widens as it goes.
+        The onset, and so the past-and-clear test, is kept. Returns the rule now held."""
+        if self.state not in (Encounter.OVERTAKING_PORT, Encounter.OVERTAKING_STARBOARD):
+            return self.state
+        p1, p2 = _vector("os_pose", os_pose, 3), _vector("ts_pose", ts_pose, 3)
+        band = _check_float("band", band)
+        psi = p2[2]
+        y_o = -math.sin(psi) * (p1[0] - p2[0]) + math.cos(psi) * (p1[1] - p2[1])  # + starboard of the TS
+        if self.state is Encounter.OVERTAKING_PORT and y_o > band:
+            self.state = Encounter.OVERTAKING_STARBOARD
+        elif self.state is Encounter.OVERTAKING_STARBOARD and y_o < -band:
+            self.state = Encounter.OVERTAKING_PORT
+        return self.state
+
 
 # ============================================================================================
 # Adaptive avoidance regions (4.2.5, eq. 4.2.20) and the trap fix

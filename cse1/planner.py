@@ -481,6 +481,9 @@ class RecedingHorizonPlanner:
                 self._acting[k] = self._gave_way[k] = self._permitted[k] = self._free[k] = False
                 if rules[-1] is not Encounter.NONE:
                     self._risky[k] = 0
+            else:  # the same overtaking, passed on the side the OS is on (not a new duty)
+                band = ts.radius + self.params.regions.clearance(rules[-1])
+                rules[-1] = tr.take_side(c.pose, (ts.x, ts.y, ts.psi), band)
             g = tr.last_geometry
             if rules[-1] is not Encounter.NONE and self._ahead(g) and g.dcpa < self.params.colregs.dcpa_max:
                 self._risky[k] += 1
@@ -526,12 +529,16 @@ class RecedingHorizonPlanner:
 
     def _risk_any_speed(self, c: "_Step", k: int) -> float:
         """The smallest straight-line CPA [m] with TS k within tcpa_max (inf if none) for the OS
-        on her heading at rest, at her speed now and at the cruise speed: while she gathers way
-        or stops, the evaluator's velocity (from the track) and hers differ, and so do the CPAs,
-        by metres."""
+        on her heading at her speed now and at the cruise speed, and at rest unless she is under
+        way at the cruise speed: while she gathers way or stops, the evaluator's velocity (from
+        the track) and hers differ, and so do the CPAs, by metres. (At rest while she runs at
+        the cruise speed is no course she is on: near a target on a TS's track it armed the
+        watch for a TS passing 5 m off, and the OS circled the target.)"""
         ts, psi = c.ships[k], float(c.pose[2])
         best = math.inf
-        for u in {0.0, float(np.hypot(*c.v_os)), self.params.speed}:
+        u_now = float(np.hypot(*c.v_os))
+        speeds = {u_now, self.params.speed} | ({0.0} if u_now < 0.95 * self.params.speed else set())
+        for u in speeds:
             v = (u * math.cos(psi), u * math.sin(psi))
             g = geometry(c.pose, v, (ts.x, ts.y, ts.psi), c.vel[k])
             if self._ahead(g):
