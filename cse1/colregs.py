@@ -505,10 +505,10 @@ class EncounterTracker:
         leaves the side to the overtaking vessel; an OS put on the other side (by a give-way
         action for another TS) would otherwise face a closed side that widens as it goes.
         The onset, and so the past-and-clear test, is kept. Returns the rule now held."""
+        p1, p2 = _vector("os_pose", os_pose, 3), _vector("ts_pose", ts_pose, 3)
+        band = checks.non_negative(band, "band", "m")
         if self.state not in (Encounter.OVERTAKING_PORT, Encounter.OVERTAKING_STARBOARD):
             return self.state
-        p1, p2 = _vector("os_pose", os_pose, 3), _vector("ts_pose", ts_pose, 3)
-        band = _check_float("band", band)
         psi = p2[2]
         y_o = -math.sin(psi) * (p1[0] - p2[0]) + math.cos(psi) * (p1[1] - p2[1])  # + starboard of the TS
         if self.state is Encounter.OVERTAKING_PORT and y_o > band:

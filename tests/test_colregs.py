@@ -304,6 +304,35 @@ def test_tracker_holds_overtaking_while_bearing_changes_then_releases():
     assert set(states[first_none:]) == {E.NONE}  # receding: stays in the safe state
 
 
+@pytest.mark.parametrize("y0, first, y1, second", [
+    (-0.5, E.OVERTAKING_PORT, 2.0, E.OVERTAKING_STARBOARD),
+    (-0.5, E.OVERTAKING_PORT, 1.4, E.OVERTAKING_PORT),  # inside the band: the side is kept
+    (0.5, E.OVERTAKING_STARBOARD, -2.0, E.OVERTAKING_PORT),
+    (0.5, E.OVERTAKING_STARBOARD, -1.4, E.OVERTAKING_STARBOARD),
+])
+def test_tracker_takes_the_overtaking_side_the_os_is_on(y0, first, y1, second):
+    # TS at (8, 0) heading north at 0.05 m/s, the OS 8 m astern at y0 coming up at 0.2 m/s: the
+    # side of the TS's stern gives the rule. The OS then put at y1 beside the TS's track (band
+    # 1.5 m): beyond the band the held overtaking passes on that side; the onset is kept
+    v_os, v_ts = np.array([0.2, 0.0]), np.array([0.05, 0.0])
+    tr = EncounterTracker()
+    assert tr.update((0.0, y0, 0.0), v_os, (8.0, 0.0, 0.0), v_ts) is first
+    onset = tr.onset
+    assert tr.update((2.0, y1, 0.0), v_os, (8.5, 0.0, 0.0), v_ts) is first  # held
+    assert tr.take_side((2.0, y1, 0.0), (8.5, 0.0, 0.0), 1.5) is second
+    assert tr.state is second and tr.onset is onset
+
+
+def test_tracker_take_side_leaves_other_rules_alone():
+    tr = EncounterTracker()
+    assert tr.update(*scene(45.0, 10.0, -90.0)) is E.GIVE_WAY
+    assert tr.take_side((0.0, 0.0, 0.0), (0.0, 9.0, math.pi), 0.1) is E.GIVE_WAY
+    with pytest.raises(ShapeError, match="ts_pose"):
+        EncounterTracker().take_side((0.0, 0.0, 0.0), (1.0, 2.0), 1.0)
+    with pytest.raises(ParameterError, match="band"):
+        EncounterTracker().take_side((0.0, 0.0, 0.0), (1.0, 2.0, 0.0), -1.0)
+
+
 def test_tracker_no_direct_transition_between_rules():
     tr = EncounterTracker()
     assert tr.update(*scene(45.0, 10.0, -90.0)) is E.GIVE_WAY

@@ -1728,3 +1728,40 @@ def test_no_port_turn_for_a_vessel_crossing_from_port_whatever_the_tracker_holds
     ev = evaluate_run(log)
     assert "crossing-stand-on" in [e.type for e in ev.encounters]
     assert log.outcome.reached and ev.compliant, ev.summary()
+
+
+@pytest.mark.parametrize("y0, first, y1, second", [
+    (19.5, E.OVERTAKING_PORT, 23.0, E.OVERTAKING_STARBOARD),
+    (20.5, E.OVERTAKING_STARBOARD, 17.0, E.OVERTAKING_PORT),
+])
+def test_overtaking_passes_on_the_side_the_os_is_on(y0, first, y1, second):
+    # a slow TS heading north at 0.08 m/s, the OS coming up 6 m astern on one side of its
+    # stern: that side's overtaking rule. Put 3 m to the TS's other side (by a give-way action
+    # for another TS, say) while still coming up from astern, the OS passes there: the rule and
+    # the region's open side follow it (held, the blocked side reached c beyond the OS whatever
+    # it did, and the OS had to cross the TS's track astern to pass)
+    ts = lambda t: TargetShip(20.0 + 0.08 * t, 20.0, 0.0, R_TS, 0.08)
+    pl = RecedingHorizonPlanner(EMPTY, CELL, (40.0, 20.0))
+    out = pl.update(0.0, (14.0, y0, 0.0), (U, 0.0), [ts(0.0)], [ts_vel(ts(0.0))])
+    assert out.rules == (first,)
+    out = pl.update(10.0, (15.0, y1, 0.0), (U, 0.0), [ts(10.0)], [ts_vel(ts(10.0))])
+    assert out.rules == (second,)
+
+
+@pytest.mark.parametrize("u0, watched", [(U, False), (0.0, True)])
+def test_no_17c_watch_for_a_ts_that_only_an_os_at_rest_would_meet(u0, watched):
+    # a TS crossing from port (bearing -77 deg, 18.4 m) whose track passes 4 m ahead of the OS's
+    # position: at rest the OS would meet it (CPA 4 m in 150 s), under way at the cruise speed
+    # not (CPA 13.4 m, beyond the risk distance). Under way, the route's turn to port (16 deg)
+    # is taken; at rest the TS is a risk and the OS stands on (17(a)(i), (c))
+    ts = TargetShip(14.0, 2.0, math.pi / 2, R_TS, 0.12)
+    g = geometry((10.0, 20.0, 0.0), (u0, 0.0), (ts.x, ts.y, ts.psi), ts_vel(ts))
+    assert (g.dcpa < ColregsParams().dcpa_max) is watched
+    pl = RecedingHorizonPlanner(EMPTY, CELL, (38.0, 12.0))
+    out = pl.update(0.0, (10.0, 20.0, 0.0), (u0, 0.0), [ts], [ts_vel(ts)])
+    if watched:
+        assert out.mode == "stand_on", out.reason
+    else:
+        assert out.mode == "path", out.reason
+        d = out.waypoints[0] - np.array([10.0, 20.0])
+        assert math.atan2(d[1], d[0]) < -math.radians(5.0)
