@@ -529,15 +529,19 @@ class RecedingHorizonPlanner:
 
     def _risk_any_speed(self, c: "_Step", k: int) -> float:
         """The smallest straight-line CPA [m] with TS k within tcpa_max (inf if none) for the OS
-        on her heading at her speed now and at the cruise speed, and at rest unless she is under
-        way at the cruise speed: while she gathers way or stops, the evaluator's velocity (from
-        the track) and hers differ, and so do the CPAs, by metres. (At rest while she runs at
-        the cruise speed is no course she is on: near a target on a TS's track it armed the
-        watch for a TS passing 5 m off, and the OS circled the target.)"""
+        on her heading at her speed now and at the cruise speed, and, while she is not yet (or
+        no longer) at the cruise speed, at every tenth of it from rest: while she gathers way or
+        stops, the evaluator's velocity (from the track) and hers differ, and so do the CPAs,
+        by metres. (At rest while she runs at the cruise speed is no course she is on: near a
+        target on a TS's track it armed the watch for a TS passing 5 m off, and the OS circled
+        the target. Gathering way, the three speeds 0, now and cruise missed a CPA of 2 m the
+        evaluator saw at an intermediate one: two_ts r00022.)"""
         ts, psi = c.ships[k], float(c.pose[2])
         best = math.inf
         u_now = float(np.hypot(*c.v_os))
-        speeds = {u_now, self.params.speed} | ({0.0} if u_now < 0.95 * self.params.speed else set())
+        speeds = {u_now, self.params.speed}
+        if u_now < 0.95 * self.params.speed:  # gathering way or stopping: any speed up to the cruise
+            speeds |= {float(f) * self.params.speed for f in np.linspace(0.0, 1.0, 11)}
         for u in speeds:
             v = (u * math.cos(psi), u * math.sin(psi))
             g = geometry(c.pose, v, (ts.x, ts.y, ts.psi), c.vel[k])
@@ -1043,6 +1047,10 @@ class RecedingHorizonPlanner:
             self._path = np.array([self.goal])
         return self._out(c, "path", reason, **done)
 
+    def _direct_line(self) -> bool:
+        """The plan is the direct line to the target (its one waypoint)."""
+        return len(self._path) == 1 and self._k == 0 and bool(np.all(self._path[0] == self.goal))
+
     def _approach_turn(self, pose) -> float | None:
         """The heading to steer when the target lies inside one of the OS's turning circles
         (radius R of the kinematic primitives, with 25 % for the LOS, which turns wider) —
@@ -1131,6 +1139,9 @@ class RecedingHorizonPlanner:
         P = self.params
         wps = self._path[self._k:self._k + P.forward] if mode == "path" else np.zeros((0, 2))
         start = self._origin if self._k == 0 or self._k > len(self._path) else self._path[self._k - 1]
+        if mode == "path" and self._direct_line():
+            start = c.p  # straight at the target from where she is (a line-of-sight follower
+            # along the first line, 90 deg off it, overshot and orbited a target 5 m away)
         if speed is None:
             speed = P.speed if mode == "path" or mode in HEADING_MODES else 0.0
         res = PlannerOutput(

@@ -1765,3 +1765,41 @@ def test_no_17c_watch_for_a_ts_that_only_an_os_at_rest_would_meet(u0, watched):
         assert out.mode == "path", out.reason
         d = out.waypoints[0] - np.array([10.0, 20.0])
         assert math.atan2(d[1], d[0]) < -math.radians(5.0)
+
+
+@pytest.mark.parametrize("bearing_deg", [-100.0, -60.0, 0.0, 70.0, 110.0])
+def test_direct_line_to_the_target_is_flown_straight_at_it(bearing_deg):
+    # near the target the plan is the direct line to it; the line-of-sight follower gets it from
+    # where the OS is at every update (a pursuit of the target), so an OS 6.8 m off, the target up
+    # to 110 deg off her bow (outside her turning circles), reaches it without orbiting: along the
+    # line drawn once (from where she was), LOS turned back onto it and overshot (imazu_17 orbited
+    # the target for 250 s at 1-5 m)
+    from cse1.runner import run
+    from cse1.scenarios import Scenario
+
+    goal = np.array([20.5, 20.5])
+    psi = math.radians(-19.0)
+    b = psi + math.radians(bearing_deg)
+    start = goal - 6.8 * np.array([math.cos(b), math.sin(b)])
+    sc = Scenario(name="direct", start=(*start, psi), goal=tuple(goal), start_speed=U, T_max=120.0)
+    log = run(sc, vessel="kinematic")
+    assert log.outcome.reached, log.summary()
+    assert log.outcome.time < 6.8 * 1.6 / U  # no orbit: within 1.6 times the straight run
+    k = len(log.plans) // 2
+    p = log.plans[k]
+    if p.mode == "path" and "direct line" in log.plans[0].reason:
+        assert np.allclose(p.segment_start, log.eta[log.sample(p.t), :2])
+
+
+def test_17c_watch_while_gathering_way_weighs_every_speed_up_to_the_cruise():
+    # at rest, a TS crossing from port (bearing -84 deg, 18.1 m, heading 50 deg at 0.1 m/s)
+    # passes 13 m off if the OS stays and 15 m off at the cruise speed, but 9 m off at 0.12 m/s,
+    # which she runs at on the way: the evaluator, its velocity from the track, sees that risk
+    # while she gathers way. The watch takes it up and keeps her from the route's port turn
+    ts = TargetShip(12.0, 2.0, math.radians(50.0), R_TS, 0.1)
+    cpa = [geometry((10.0, 20.0, 0.0), (u, 0.0), (ts.x, ts.y, ts.psi), ts_vel(ts)).dcpa for u in (0.0, 0.12, U)]
+    assert cpa[0] > ColregsParams().dcpa_max and cpa[2] > ColregsParams().dcpa_max > cpa[1]
+    pl = RecedingHorizonPlanner(EMPTY, CELL, (38.0, 12.0))
+    out = pl.update(0.0, (10.0, 20.0, 0.0), (0.0, 0.0), [ts], [ts_vel(ts)])
+    assert out.rules == (E.NONE,)
+    assert out.mode == "stand_on" and "17(c)" in out.reason, out.reason
