@@ -117,7 +117,8 @@ class PlannerParams:
         Within this distance of the target, a free straight line to it is taken without a
         search (the last approach; fixed-length primitives otherwise loop around a target
         they overshoot; 10 m: after a manoeuvre the OS may come back to the target from any side). 0
-        disables it.
+        disables it. The line is handed to the follower from where the OS is at every update
+        (``segment_start``), so a line-of-sight follower steers straight at the target.
     keep_margin : float, default 1.0  [m]
         Hysteresis of the receding horizon: when a WP is reached and the rest of the current
         plan is still free, a new plan replaces it only if it is shorter than the rest by more
