@@ -530,18 +530,20 @@ class RecedingHorizonPlanner:
 
     def _risk_any_speed(self, c: "_Step", k: int) -> float:
         """The smallest straight-line CPA [m] with TS k within tcpa_max (inf if none) for the OS
-        on her heading at her speed now and at the cruise speed, and, while she is not yet (or
-        no longer) at the cruise speed, at every tenth of it from rest: while she gathers way or
-        stops, the evaluator's velocity (from the track) and hers differ, and so do the CPAs,
-        by metres. (At rest while she runs at the cruise speed is no course she is on: near a
-        target on a TS's track it armed the watch for a TS passing 5 m off, and the OS circled
-        the target. Gathering way, the three speeds 0, now and cruise missed a CPA of 2 m the
-        evaluator saw at an intermediate one: two_ts r00022.)"""
+        on her heading at her speed now and at the cruise speed; at rest too unless she runs at
+        the cruise speed; and below a quarter of it (gathering way from rest, or coming to it)
+        at every tenth of the cruise speed: while she gathers way or stops, the evaluator's
+        velocity (from the track) and hers differ, and so do the CPAs, by metres. (At rest while
+        she runs at the cruise speed is no course she is on: near a target on a TS's track it
+        armed the watch for a TS passing 5 m off, and the OS circled the target. Gathering way,
+        the speeds 0, now and cruise missed a CPA of 2 m the evaluator saw at an intermediate
+        one: two_ts r00022. Every tenth below 0.95 U, where the GNC loop often runs, held the
+        GNC OS off its route: 5 of 100 GNC runs did not arrive.)"""
         ts, psi = c.ships[k], float(c.pose[2])
         best = math.inf
         u_now = float(np.hypot(*c.v_os))
-        speeds = {u_now, self.params.speed}
-        if u_now < 0.95 * self.params.speed:  # gathering way or stopping: any speed up to the cruise
+        speeds = {u_now, self.params.speed} | ({0.0} if u_now < 0.95 * self.params.speed else set())
+        if u_now < 0.25 * self.params.speed:  # gathering way from (or coming to) rest: any speed
             speeds |= {float(f) * self.params.speed for f in np.linspace(0.0, 1.0, 11)}
         for u in speeds:
             v = (u * math.cos(psi), u * math.sin(psi))
