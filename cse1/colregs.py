@@ -353,9 +353,15 @@ def beam_offsets(os_pose, ts_pose, heading_os: float) -> tuple[float, float]:
     beam, taken at that heading so that the OS's own turns cannot flip it). A sign that changes
     since an onset means one ship has passed the other's beam."""
     dx, dy = float(ts_pose[0]) - float(os_pose[0]), float(ts_pose[1]) - float(os_pose[1])
-    psi_t = float(ts_pose[2])
-    return (-(dx * math.cos(psi_t) + dy * math.sin(psi_t)),
-            dx * math.cos(heading_os) + dy * math.sin(heading_os))
+    return (_in_ts_frame(os_pose, ts_pose)[0], dx * math.cos(heading_os) + dy * math.sin(heading_os))
+
+
+def _in_ts_frame(os_xy, ts_pose) -> tuple[float, float]:
+    """The OS position in the TS frame {t} [m]: along the TS heading (> 0 ahead of its beam) and
+    across it (> 0 on its starboard side)."""
+    ex, ey = float(os_xy[0]) - float(ts_pose[0]), float(os_xy[1]) - float(ts_pose[1])
+    c, s = math.cos(float(ts_pose[2])), math.sin(float(ts_pose[2]))
+    return ex * c + ey * s, -s * ex + c * ey
 
 
 class EncounterTracker:
@@ -509,8 +515,7 @@ class EncounterTracker:
         band = checks.non_negative(band, "band", "m")
         if self.state not in (Encounter.OVERTAKING_PORT, Encounter.OVERTAKING_STARBOARD):
             return self.state
-        psi = p2[2]
-        y_o = -math.sin(psi) * (p1[0] - p2[0]) + math.cos(psi) * (p1[1] - p2[1])  # + starboard of the TS
+        y_o = _in_ts_frame(p1, p2)[1]  # + starboard of the TS
         if self.state is Encounter.OVERTAKING_PORT and y_o > band:
             self.state = Encounter.OVERTAKING_STARBOARD
         elif self.state is Encounter.OVERTAKING_STARBOARD and y_o < -band:
@@ -799,8 +804,7 @@ def avoidance_region(
         # the track ahead is closed at least as far as the OS is away, so that crossing ahead
         # of the TS is never the short way round (Rule 15)
         fore = max(fore, d + 2 * c)
-    cp, sp = math.cos(p2[2]), math.sin(p2[2])
-    y_o = -sp * (-dp[0]) + cp * (-dp[1])  # OS lateral offset in {t} (+ starboard of the TS)
+    y_o = _in_ts_frame(p1, p2)[1]  # OS lateral offset in {t} (+ starboard of the TS)
     y_port, y_stbd = -c, c
     k = params.side_extension
     if rule is Encounter.HEAD_ON:
