@@ -518,7 +518,7 @@ class RecedingHorizonPlanner:
             # not while an overtaking holds (an overtaken OS's TS draws abeam on the port side; the
             # evaluator holds that encounter until past and clear, and judges it as one)
             held = tracker.overtaking or c.rules[k] not in (Encounter.NONE, Encounter.STAND_ON)
-            if crossing and not held and self._risk_any_speed(c, k) < self._watch_distance(k):
+            if crossing and not held and self._risk_any_speed(c, k) < self._watch_distance(c, k):
                 psi = float(c.pose[2])
                 signs = tuple(math.copysign(1.0, a) for a in self._beams(c, k, psi))
                 self._port_watch[k] = _PortWatch(high=psi, onset=psi, signs=signs, releases=tracker.releases)
@@ -561,16 +561,21 @@ class RecedingHorizonPlanner:
         of it), else at rest."""
         return self.params.speed if float(np.hypot(*c.v_os)) >= 0.5 * self.params.speed else 0.0
 
-    def _watch_distance(self, k: int) -> float:
+    def _watch_distance(self, c: "_Step", k: int) -> float:
         """The CPA below which TS k crossing from port is watched: the risk distance; after a
-        release, the safe distance at which the tracker and the evaluator re-arm, plus L (their
-        CPAs differ by a metre while the OS gathers way or turns) — unless the risk of
-        the released rule was seen at one update only (taken up at the border of the risk test,
-        e.g. at TCPA = 180.0 s, and gone with the OS's next turn), which the evaluator, sampling
-        the tracks more finely, may not have seen: its first encounter comes later, at the risk
-        distance."""
+        release, the safe distance at which the tracker and the evaluator re-arm, plus L while
+        the OS is below the cruise speed (their CPAs differ by a metre while she gathers way or
+        stops) and L/4 at the cruise speed (with L there, a TS released and running on beside
+        her 2.3 m off kept her from the port turn to her target until she left the map:
+        r00064) — unless the risk of the released rule was seen at one update only (taken up
+        at the border of the risk test, e.g. at TCPA = 180.0 s, and gone with the OS's next
+        turn), which the evaluator, sampling the tracks more finely, may not have seen: its
+        first encounter comes later, at the risk distance."""
         C = self.params.colregs
-        return C.rearm_distance + LENGTH if self._trackers[k].released and self._risky[k] > 1 else C.dcpa_max
+        if not (self._trackers[k].released and self._risky[k] > 1):
+            return C.dcpa_max
+        steady = float(np.hypot(*c.v_os)) >= 0.95 * self.params.speed
+        return C.rearm_distance + (LENGTH / 4 if steady else LENGTH)
 
     def _no_port_turn(self, c: "_Step", out: PlannerOutput) -> PlannerOutput:
         """Rule 17(c): following the route (or keeping clear of an overtaken TS), the OS does not

@@ -1803,3 +1803,17 @@ def test_17c_watch_while_gathering_way_weighs_every_speed_up_to_the_cruise():
     out = pl.update(0.0, (10.0, 20.0, 0.0), (0.0, 0.0), [ts], [ts_vel(ts)])
     assert out.rules == (E.NONE,)
     assert out.mode == "stand_on" and "17(c)" in out.reason, out.reason
+
+
+def test_a_released_ts_running_on_beside_the_os_does_not_hold_her_off_her_target():
+    # two_ts r00064 of the compliance benchmark (seed 0): a TS crossing from port, released, runs
+    # on beside the OS 2.3 m off on a near-parallel course. With the watch's margin of L after a
+    # release (3.3 m) the OS kept off the port turn to her target until she had left the map, and
+    # did not arrive in 600 s; at the cruise speed the margin is L/4, and she arrives, compliant
+    from cse1.compliance import evaluate_run
+    from cse1.runner import run
+    from cse1.sweep import SweepSpec, encounter_scenario
+
+    log = run(encounter_scenario(SweepSpec(n=100, seed=0, ships=2), 64), vessel="kinematic")
+    ev = evaluate_run(log)
+    assert log.outcome.reached and ev.compliant, ev.summary()
