@@ -507,8 +507,12 @@ class RecedingHorizonPlanner:
                     w.high = float(c.pose[2])
                 passed = any(math.copysign(1.0, a) != s for a, s in zip(self._beams(c, k, w.onset), w.signs))
                 opening = g.range_rate > 0.0
+                if self._ahead(g):
+                    w.closest = min(w.closest, g.dcpa)
                 let_go = self._trackers[k].releases > w.releases  # the tracker let a rule go since
                 if let_go or (opening and (g.range >= C.dcpa_max or (passed and g.range > C.clear_range))):
+                    del self._port_watch[k]
+                elif self._margin_gone(c, k, w):
                     del self._port_watch[k]
                 continue
             tracker = self._trackers[k]
@@ -518,10 +522,26 @@ class RecedingHorizonPlanner:
             # not while an overtaking holds (an overtaken OS's TS draws abeam on the port side; the
             # evaluator holds that encounter until past and clear, and judges it as one)
             held = tracker.overtaking or c.rules[k] not in (Encounter.NONE, Encounter.STAND_ON)
-            if crossing and not held and self._risk_any_speed(c, k) < self._watch_distance(c, k):
+            limit = self._watch_distance(c, k)
+            if crossing and not held and self._risk_any_speed(c, k) < limit:
                 psi = float(c.pose[2])
                 signs = tuple(math.copysign(1.0, a) for a in self._beams(c, k, psi))
-                self._port_watch[k] = _PortWatch(high=psi, onset=psi, signs=signs, releases=tracker.releases)
+                self._port_watch[k] = _PortWatch(high=psi, onset=psi, signs=signs, releases=tracker.releases,
+                                                 margin=limit < C.dcpa_max,
+                                                 closest=g.dcpa if self._ahead(g) else math.inf)
+
+    def _margin_gone(self, c: "_Step", k: int, w: "_PortWatch") -> bool:
+        """A watch armed on the margin after a release ends once the risk it guarded against is
+        gone: the range opens beyond the clear range with no CPA ahead at any speed weighed, and
+        the CPA at the speed she had never came within the re-arm distance + L/4 (where the
+        evaluator, which re-arms at the safe distance, may have seen a new encounter and holds
+        it until past and clear: one_ts r00961). Else a TS crossed ahead and drawing away,
+        faster than the OS, held her from the port turn astern of it until 11 m off, and she
+        followed it off the map (three_ts r00070)."""
+        C, g = self.params.colregs, c.geos[k]
+        if not w.margin or g.range_rate <= 0.0 or g.range <= C.clear_range:
+            return False
+        return w.closest >= C.rearm_distance + LENGTH / 4 and self._risk_any_speed(c, k) == math.inf
 
     @staticmethod
     def _beams(c: "_Step", k: int, heading: float) -> tuple[float, float]:
@@ -740,7 +760,11 @@ class RecedingHorizonPlanner:
                 self._acting[k] = True  # the give-way vessel is not keeping out of the way
             elif self._acting[k] and self._trackers[k].passed and g.range_rate > 0.0:
                 self._acting[k] = False  # the action did its work: the TS is passed and opening
-        acting = [k for k in stand if self._acting[k]]
+        # an action goes on until the TS is passed and opening; one that another duty cut short is
+        # taken up again only while it is still needed (the CPA ahead and not safe): taken up with
+        # the CPA safe and near, it began a stop there that was over at the next update
+        acting = [k for k in stand if self._acting[k] and (
+            self._mode == "evade" or (c.geos[k].tcpa > 0.0 and not self._cpa_safe(c, k)))]
         if acting or self._course_blocked(c, self._hold_heading_so):
             port = bool(acting) and all(self._duty(c, k).duty == "stand-on-port" for k in acting)
             return self._manoeuvre(c, "evade", "stand-on: the give-way vessel is not keeping out of the way; "
@@ -1178,6 +1202,8 @@ class _PortWatch:
     onset: float
     signs: tuple
     releases: int
+    margin: bool = False  # armed after a release, on a CPA the safe distance plus a margin
+    closest: float = math.inf  # the smallest CPA ahead at the speed she had, since [m]
 
 
 @dataclass(eq=False)

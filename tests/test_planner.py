@@ -1817,3 +1817,35 @@ def test_a_released_ts_running_on_beside_the_os_does_not_hold_her_off_her_target
     log = run(encounter_scenario(SweepSpec(n=100, seed=0, ships=2), 64), vessel="kinematic")
     ev = evaluate_run(log)
     assert log.outcome.reached and ev.compliant, ev.summary()
+
+
+def test_a_watch_armed_on_the_margin_ends_once_no_cpa_lies_ahead():
+    # three_ts r00070 of the compliance benchmark (seed 0): stopped for a TS crossing from port,
+    # the OS re-armed the 17(c) watch after the release on a CPA within the safe distance plus
+    # the margin of L; the TS drew ahead and away, faster than the OS, but with no beam crossed
+    # the watch held until 11 m and kept her from the port turn astern of it: she followed the
+    # TS off the map and did not arrive in 600 s. A watch armed on the margin now ends once the
+    # range opens beyond the clear range with no CPA ahead at any speed it weighs
+    from cse1.compliance import evaluate_run
+    from cse1.runner import run
+    from cse1.sweep import SweepSpec, encounter_scenario
+
+    log = run(encounter_scenario(SweepSpec(n=100, seed=0, ships=3), 70), vessel="kinematic")
+    ev = evaluate_run(log)
+    assert log.outcome.reached and ev.compliant, ev.summary()
+
+
+def test_a_stand_on_action_cut_short_is_not_taken_up_with_the_cpa_safe():
+    # three_ts r00078 (seed 0): acting as stand-on for TS2, the OS gave way to TS1 in between;
+    # when that was done, 1.6 s before TS2's CPA (5.9 m, safe), the action was taken up again
+    # with a stop that was over at the next update, and the evaluator judged that blip as the
+    # stand-on's action for TS0, too small to be apparent (Rule 8)
+    from cse1.compliance import evaluate_run
+    from cse1.runner import run
+    from cse1.sweep import SweepSpec, encounter_scenario
+
+    log = run(encounter_scenario(SweepSpec(n=100, seed=0, ships=3), 78), vessel="kinematic")
+    ev = evaluate_run(log)
+    assert log.outcome.reached and ev.compliant, ev.summary()
+    evade = [p.t for p in log.plans if p.mode == "evade"]
+    assert not any(165.0 < t < 172.0 for t in evade), evade
