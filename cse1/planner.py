@@ -562,7 +562,7 @@ class RecedingHorizonPlanner:
         ts, psi = c.ships[k], float(c.pose[2])
         best = math.inf
         u_now = float(np.hypot(*c.v_os))
-        speeds = {u_now, self.params.speed} | ({0.0} if u_now < 0.95 * self.params.speed else set())
+        speeds = {u_now, self.params.speed} | (set() if self._at_cruise(c) else {0.0})
         if u_now < 0.25 * self.params.speed:  # gathering way from (or coming to) rest: any speed
             speeds |= {float(f) * self.params.speed for f in np.linspace(0.0, 1.0, 11)}
         for u in speeds:
@@ -571,6 +571,10 @@ class RecedingHorizonPlanner:
             if self._ahead(g):
                 best = min(best, g.dcpa)
         return best
+
+    def _at_cruise(self, c: "_Step") -> bool:
+        """The OS runs at the cruise speed (within 5 %)."""
+        return float(np.hypot(*c.v_os)) >= 0.95 * self.params.speed
 
     def _ahead(self, g) -> bool:
         """The CPA of ``g`` (a cse1.colregs.Geometry) lies ahead within the risk horizon tcpa_max."""
@@ -594,8 +598,7 @@ class RecedingHorizonPlanner:
         C = self.params.colregs
         if not (self._trackers[k].released and self._risky[k] > 1):
             return C.dcpa_max
-        steady = float(np.hypot(*c.v_os)) >= 0.95 * self.params.speed
-        return C.rearm_distance + (LENGTH / 4 if steady else LENGTH)
+        return C.rearm_distance + (LENGTH / 4 if self._at_cruise(c) else LENGTH)
 
     def _no_port_turn(self, c: "_Step", out: PlannerOutput) -> PlannerOutput:
         """Rule 17(c): following the route (or keeping clear of an overtaken TS), the OS does not
