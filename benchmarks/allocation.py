@@ -1,4 +1,4 @@
-"""Thrust allocation speed: microseconds per call of cse1.allocation, all cases in one run.
+"""Thrust allocation speed: microseconds per call of cse1.control.allocation, all cases in one run.
 
 Run:  .venv/bin/python benchmarks/allocation.py   [--n 2000] [--repeats 5] [--seed 0] [--json FILE]
 
@@ -35,7 +35,7 @@ import time
 import numpy as np
 
 import cse1
-from cse1.allocation import (
+from cse1.control.allocation import (
     Allocator,
     allocate,
     generalized_inverse,
@@ -175,7 +175,7 @@ def main(argv=None) -> dict:
         "seed": args.seed,
     }
     print(
-        f"cse1.allocation  (python {info['python']}, numpy {info['numpy']}, {info['cpus']} cpus, "
+        f"cse1.control.allocation  (python {info['python']}, numpy {info['numpy']}, {info['cpus']} cpus, "
         f"load {', '.join(f'{x:.2f}' for x in info['loadavg'] or ())}; n = {args.n}, best of {args.repeats})"
     )
     print(f"{'case':34s} {'median':>8s} {'p90':>8s} {'p99':>8s} {'max':>8s}  {'iters':>6s}  feasible")

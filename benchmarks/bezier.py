@@ -13,7 +13,7 @@ Run:  /tmp/venv0/bin/python benchmarks/bezier.py      (--json out.json to save, 
 3. Brute force vs SLSQP for (5.2.11) on random 14 x 14 maps (hybrid A* WPs): length, curvature
    and time, zeta fixed (Table 6.5.1) and from the occupancy grid.
 4. Leg heading (5.2.6) vs bisector heading on zig-zag WP lists: max curvature.
-5. The deviation KPIs (6.5.2) of Table 6.5.2: the backstepping controller (cse1.backstepping, if
+5. The deviation KPIs (6.5.2) of Table 6.5.2: the backstepping controller (cse1.control.backstepping, if
    present) on the control design model (3.2.1), forward Euler, no noise.
 """
 
@@ -27,8 +27,8 @@ import time
 
 import numpy as np
 
-from cse1 import hybrid_astar, scenarios
-from cse1.bezier import BezierParams, BezierPath, CurvatureInfeasibleError
+from cse1.guidance import hybrid_astar; from cse1.systems import scenarios
+from cse1.guidance.bezier import BezierParams, BezierPath, CurvatureInfeasibleError
 
 
 def evaluation_waypoints() -> np.ndarray:
@@ -186,11 +186,11 @@ def headings_on_zigzags() -> dict:
 def closed_loop(W: np.ndarray, u_ref: float = 0.2, dt: float = 0.01) -> dict:
     """Table 6.5.2's deviations (6.5.2): the backstepping controller on the design model (3.2.1).
 
-    Needs cse1.backstepping (5.3); forward Euler at dt, no noise, no bias, U_ref = 0.2 m/s, from
+    Needs cse1.control.backstepping (5.3); forward Euler at dt, no noise, no bias, U_ref = 0.2 m/s, from
     the path's start pose, until s reaches the end. Skipped if the controller is not available.
     """
     try:
-        from cse1.backstepping import DesignModel, ManeuveringController
+        from cse1.control.backstepping import DesignModel, ManeuveringController
     except ImportError:  # pragma: no cover - the controller is another block
         return {}
     model = DesignModel.from_vessel()

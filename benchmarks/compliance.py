@@ -4,12 +4,12 @@ Run:  .venv/bin/python benchmarks/compliance.py [--scale F] [--n1 N] [--n2 N] [-
                                                 [--only a,b,c,d,e] [--seed S] [--workers W]
                                                 [--dask ADDRESS] [--T-max S] [--timeout S] [--out DIR]
 
-The sweeps (``cse1.sweep``; the encounter distribution and the report are in ``docs/sweeps.md``):
+The sweeps (``cse1.systems.sweep``; the encounter distribution and the report are in ``docs/sweeps.md``):
 
 a. ``one_ts``: N1 = 1000 random one-TS encounters, kinematic vessel;
 b. ``two_ts`` and ``three_ts``: N2 = 200 random multi-TS encounters, half with two TS and
    half with three, kinematic;
-c. ``imazu``: the 22 Imazu cases (``cse1.suites``), kinematic;
+c. ``imazu``: the 22 Imazu cases (``cse1.systems.suites``), kinematic;
 d. ``gnc``: N3 = 100 random one-TS encounters through the full GNC loop on MuJoCo
    (observer, Bézier paths, backstepping, allocation);
 e. ``subset_pool`` / ``subset_dask``: the first ``--subset`` (20) one-TS encounters on the local
@@ -42,7 +42,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
 
 from cse1.errors import Cse1Error
-from cse1.sweep import SweepSpec, report, sweep
+from cse1.systems.sweep import SweepSpec, report, sweep
 
 SWEEPS = "abcde"
 

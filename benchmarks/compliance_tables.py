@@ -4,7 +4,7 @@ Run:  .venv/bin/python benchmarks/compliance_tables.py [--write] [--workers W]
 
 Every scenario of the ``thesis`` suite on the kinematic vessel, on MuJoCo with LOS and through the
 full GNC loop, and every Imazu case on the kinematic vessel and on MuJoCo, judged by
-``cse1.compliance.evaluate_run``: one row per encounter (TS, type at the onset, closest approach,
+``cse1.systems.compliance.evaluate_run``: one row per encounter (TS, type at the onset, closest approach,
 pass / FAIL / - per rule, excused verdicts marked), plus whether the target was reached. Prints
 the tables; ``--write`` also puts them into ``docs/compliance.md`` after the ``<!-- TABLES -->``
 marker (replacing what follows it).
@@ -20,7 +20,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
 
-from cse1.compliance import RULES  # noqa: E402
+from cse1.systems.compliance import RULES  # noqa: E402
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "compliance.md"
 MARK = "<!-- TABLES -->"
@@ -28,9 +28,9 @@ MARK = "<!-- TABLES -->"
 
 def _judge(task: tuple[str, str]) -> tuple[str, str, dict]:
     name, vessel = task
-    from cse1.compliance import evaluate_run
-    from cse1.gnc import run_gnc
-    from cse1.runner import run
+    from cse1.systems.compliance import evaluate_run
+    from cse1.systems.gnc import run_gnc
+    from cse1.systems.runner import run
 
     t0 = time.perf_counter()
     log = run_gnc(name).run if vessel == "gnc" else run(name, vessel=vessel)
@@ -71,7 +71,7 @@ def main(argv=None) -> int:
     ap.add_argument("--write", action="store_true", help=f"write the tables into {DOC}")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     args = ap.parse_args(argv)
-    from cse1.suites import SUITES
+    from cse1.systems.suites import SUITES
 
     thesis_v, imazu_v = ("kinematic", "mujoco", "gnc"), ("kinematic", "mujoco")
     tasks = [(n, v) for n in SUITES["thesis"] for v in thesis_v] + [(n, v) for n in SUITES["imazu"] for v in imazu_v]

@@ -3,7 +3,7 @@
 Run:  .venv/bin/python benchmarks/encounters.py [--n N] [--seed S] [--vessel kinematic|mujoco]
                                                 [--jobs J] [--json FILE] [--dump DIR]
 
-Every encounter is simulated twice by :func:`cse1.runner.run` (receding-horizon planner, LOS,
+Every encounter is simulated twice by :func:`cse1.systems.runner.run` (receding-horizon planner, LOS,
 the vessel), on the same scenario and TS random stream: once with cse1's planner as it is
 (``RegionParams(escape=True)``, "fix") and once with the thesis' behaviour without the trap fix
 (``RegionParams(escape=False)``, "thesis"). Both columns of the table are measured in one run.
@@ -63,7 +63,7 @@ first rule. Runs that raise or exceed ``--timeout`` are listed with their seeds.
 Reproducing one encounter (``--index I`` runs just that one and prints ``log.summary()``)::
 
     from benchmarks.encounters import scenario_for, planner_params    # from the repo root
-    from cse1.runner import run
+    from cse1.systems.runner import run
     sc = scenario_for(S, I)
     log = run(sc, vessel="kinematic", seed=sc.seed, planner=planner_params(sc, escape=False))
 """
@@ -97,7 +97,7 @@ MIN_START_RANGE = 2.0  # [L]
 #: The OS's route without any TS (module docstring): start, corner, target [m]. Frozen, so the
 #: encounters do not change when the planner does; main() prints how far today's route is off.
 ROUTE = ((1.5, 40.5), (28.4, 23.6), (40.5, 1.5))
-L = 1.105  # CSEI length [m] (cse1.vessel.LENGTH)
+L = 1.105  # CSEI length [m] (cse1.physics.vessel.LENGTH)
 CONFIGS = (("fix", True), ("thesis", False))
 DEFAULT_N = 40
 DEFAULT_TIMEOUT = {"kinematic": 240.0, "mujoco": 3600.0}
@@ -110,7 +110,7 @@ RULE_ORDER = ("HO", "GW", "SO", "OTp", "OTs", "none")
 
 
 def _load_template():
-    from cse1.scenarios import load
+    from cse1.systems.scenarios import load
 
     return load(TEMPLATE)
 
@@ -184,9 +184,9 @@ def draw_encounter(seed: int, index: int, template: dict | None = None) -> dict:
 
 
 def scenario_for(seed: int, index: int, params: dict | None = None):
-    """The :class:`cse1.scenarios.Scenario` of encounter ``index`` under ``--seed seed``."""
-    from cse1.scenarios import load
-    from cse1.world import TargetShipSpec
+    """The :class:`cse1.systems.scenarios.Scenario` of encounter ``index`` under ``--seed seed``."""
+    from cse1.systems.scenarios import load
+    from cse1.guidance.world import TargetShipSpec
 
     p = draw_encounter(seed, index) if params is None else params
     ts = TargetShipSpec(p["x"], p["y"], p["psi"], p["speed"], motion=p["motion"], walk_step=WALK_STEP,
@@ -202,7 +202,7 @@ def scenario_for(seed: int, index: int, params: dict | None = None):
 
 def check_route(vessel: str = "kinematic") -> float:
     """Largest distance [m] of the OS's track without any TS from :data:`ROUTE` (one run)."""
-    from cse1.runner import run
+    from cse1.systems.runner import run
 
     sc = _load_template().replace(ships=(), expected=())
     return route_deviation(run(sc, vessel=vessel).eta[:, :2])
@@ -211,8 +211,8 @@ def check_route(vessel: str = "kinematic") -> float:
 def planner_params(scenario, escape: bool = True):
     """The runner's default planner for ``scenario`` ("fix"), or the thesis' planner (regions and
     hybrid A* alone, no trap fix: ``escape=False``)."""
-    from cse1.colregs import RegionParams
-    from cse1.runner import planner_params as default
+    from cse1.guidance.colregs import RegionParams
+    from cse1.systems.runner import planner_params as default
 
     p = default(scenario)
     return p if escape else p.replace(rules_of_the_road=False, regions=RegionParams(escape=False))
@@ -239,7 +239,7 @@ def _first_rule(rules: np.ndarray) -> str:
 def simulate(task: tuple) -> dict:
     """One run: ``(params, config name, escape, vessel, timeout)`` -> a plain record."""
     params, config, escape, vessel, timeout = task
-    from cse1.runner import run
+    from cse1.systems.runner import run
 
     rec = {"index": params["index"], "config": config, "escape": escape, "vessel": vessel,
            "encounter": params, "error": None}  # fmt: skip
@@ -460,7 +460,7 @@ def main() -> None:
     tp = _template_numbers()
     safe = 2 * L
     if args.index is not None:
-        from cse1.runner import run
+        from cse1.systems.runner import run
 
         sc = scenario_for(args.seed, args.index)
         print(sc.description)
@@ -523,7 +523,7 @@ def main() -> None:
             if r.get("traceback"):
                 print("    " + r["traceback"].strip().replace("\n", "\n    "))
     if args.dump:
-        from cse1.scenarios import dump
+        from cse1.systems.scenarios import dump
 
         os.makedirs(args.dump, exist_ok=True)
         flagged = sorted({r["index"] for r in recs if r["error"] or r["outcome"]["collisions"]

@@ -20,7 +20,7 @@ import json
 import platform
 import time
 
-from cse1.gnc import BLOCKS, GNCParams, run_gnc
+from cse1.systems.gnc import BLOCKS, GNCParams, run_gnc
 
 ENCOUNTERS = ("head_on", "give_way", "overtaking_port", "overtaking_starboard", "stand_on",
               "random_head_on", "random_give_way", "crossing_and_head_on", "evaluation")

@@ -8,7 +8,7 @@ On the straight-line hybrid A* WPs of the evaluation map (Fig. 6.5.3 style):
    its three s-derivatives, the generator's output the controller needs each step), µs per call;
 2. controller + allocation: ``backstepping_law`` then ``Allocator(tau)`` at logged states, µs per
    step;
-3. the closed loop (:func:`cse1.pathfollow.follow_path`: path, controller, allocation, MuJoCo
+3. the closed loop (:func:`cse1.systems.pathfollow.follow_path`: path, controller, allocation, MuJoCo
    physics with the hydrodynamic callback, 100 Hz): simulated seconds per wall second, and the
    KPIs of Table 6.5.2.
 """
@@ -22,10 +22,10 @@ import time
 
 import numpy as np
 
-from cse1 import hybrid_astar, scenarios
-from cse1.allocation import Allocator
-from cse1.bezier import BezierPath
-from cse1.pathfollow import PathFollowParams, follow_path
+from cse1.guidance import hybrid_astar; from cse1.systems import scenarios
+from cse1.control.allocation import Allocator
+from cse1.guidance.bezier import BezierPath
+from cse1.systems.pathfollow import PathFollowParams, follow_path
 
 
 def _best(fn, n: int, repeats: int = 5) -> float:
@@ -56,7 +56,7 @@ def main(argv=None) -> int:
 
     log = follow_path(wps, start[2], occupancy=occ, cell=cell, params=PathFollowParams())
     # controller + allocation at logged states (the controller's own timing inside the loop too)
-    from cse1.backstepping import BacksteppingGains, DesignModel, backstepping_law
+    from cse1.control.backstepping import BacksteppingGains, DesignModel, backstepping_law
 
     model, gains = DesignModel.from_vessel(), BacksteppingGains()
     alloc = Allocator()

@@ -7,10 +7,10 @@ All rates are measured in this one run, on the same model (CSEI, RK4, dt = 0.01 
 * bare      - ``mujoco.mj_step`` with no callback (a rigid body in vacuum);
 * callback  - ``mujoco.mj_step`` with cse1's hydrodynamics installed (the physics cost);
 * numpy cb  - the same physics written the obvious way, with the App. A matrices of
-              :mod:`cse1.vessel` and ``numpy.linalg.solve`` per call (for comparison);
+              :mod:`cse1.physics.vessel` and ``numpy.linalg.solve`` per call (for comparison);
 * Simulator - ``cse1.Simulator.step(tau, u)``, the public API with its input checks;
 * current   - ``mujoco.mj_step`` with the hydrodynamics in a constant ocean current
-              (:class:`cse1.current.Current`), and in a slowly varying (Gauss-Markov) one.
+              (:class:`cse1.physics.current.Current`), and in a slowly varying (Gauss-Markov) one.
 
 The ratios are bare / other (how many times slower than a bare step).
 """
@@ -26,8 +26,8 @@ import mujoco
 import numpy as np
 
 import cse1
-from cse1.current import Current
-from cse1.vessel import added_mass_matrix, coriolis_added_mass, coriolis_matrix, damping_matrix, mass_matrix, rotation
+from cse1.physics.current import Current
+from cse1.physics.vessel import added_mass_matrix, coriolis_added_mass, coriolis_matrix, damping_matrix, mass_matrix, rotation
 
 
 def _rate(fn, n: int, repeats: int = 5) -> float:

@@ -6,12 +6,12 @@ Maps of 14^2, 64^2, 128^2 and 256^2 cells of 3 m (the thesis' evaluation map is 
 random rectangular islands (about 12 % of the cells), the start in the South-East corner heading
 North and the target in the North-West corner, as in Table 6.4.1. For each map:
 
-* BINN   - ``cse1.binn.BINN(shape, cell).steady_state(obstacles, target)`` with its default
-           parameters (skipped if cse1.binn is not importable); its landscape also feeds the
+* BINN   - ``cse1.guidance.binn.BINN(shape, cell).steady_state(obstacles, target)`` with its default
+           parameters (skipped if cse1.guidance.binn is not importable); its landscape also feeds the
            neural heuristic;
-* hybrid - ``cse1.hybrid_astar.plan`` for straight/kinematic primitives x Euclidean/neural
+* hybrid - ``cse1.guidance.hybrid_astar.plan`` for straight/kinematic primitives x Euclidean/neural
            heuristics (elapsed time, nodes expanded, path length, turns);
-* grid   - ``cse1.grid_astar.grid_astar`` on the same occupancy (8-connected, corner rule).
+* grid   - ``cse1.guidance.grid_astar.grid_astar`` on the same occupancy (8-connected, corner rule).
 
 Times are the best of ``--repeats`` runs (hybrid searches on the two large maps run once).
 The ratios hybrid / grid (time and nodes) say what the continuous-state search costs.
@@ -28,8 +28,8 @@ import time
 import numpy as np
 from scipy import ndimage
 
-from cse1.grid_astar import grid_astar
-from cse1.hybrid_astar import COMBINATIONS, plan
+from cse1.guidance.grid_astar import grid_astar
+from cse1.guidance.hybrid_astar import COMBINATIONS, plan
 
 CELL = (3.0, 3.0)
 
@@ -70,7 +70,7 @@ def main() -> None:
     ap.add_argument("--json", default=None, help="write the numbers to this file")
     args = ap.parse_args()
     try:
-        from cse1.binn import BINN
+        from cse1.guidance.binn import BINN
     except ImportError:
         BINN = None
     print(f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}")

@@ -22,9 +22,9 @@ import time
 
 import numpy as np
 
-from cse1 import _gl
-from cse1.overlays import Overlays, TargetShip
-from cse1.render import Renderer
+from cse1.viz import _gl
+from cse1.guidance.overlays import Overlays, TargetShip
+from cse1.viz.render import Renderer
 
 
 def scenario_overlays() -> Overlays:

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import NonFiniteError, NonFiniteParameterError, ParameterError, ShapeError
+from cse1.errors import NonFiniteError, NonFiniteParameterError, ParameterError, ShapeError
 
 __all__ = ["real", "positive", "non_negative", "matrix3", "json_safe"]
 

@@ -33,10 +33,10 @@ run SCENARIO --loop gnc [--generator G|both] [--current SPEED,DIR] [--report DIR
     optimal); ``--report DIR`` (implies ``--loop gnc``) writes the NE plot, the time series
     like Figs. 6.5.1-6.5.2, the KPI table (Markdown and JSON) and the video.
 sweep (--suite NAME | --random N | --spec FILE) [--seed S] [--ships 1|2|3|1-3] [--vessel V] [--out DIR]
-    A Monte Carlo COLREGs sweep (``cse1.sweep``, ``docs/sweeps.md``): many encounters (a suite,
+    A Monte Carlo COLREGs sweep (``cse1.systems.sweep``, ``docs/sweeps.md``): many encounters (a suite,
     N random ones or a spec file) on ``--vessel kinematic|mujoco|gnc``, run on a local pool of
     ``--workers N`` processes (default: all cores) or a Dask cluster (``--dask ADDRESS``), each
-    judged by ``cse1.compliance``; ``--timeout S`` wall seconds per run, ``--T-max S`` simulated
+    judged by ``cse1.systems.compliance``; ``--timeout S`` wall seconds per run, ``--T-max S`` simulated
     seconds. Writes records, report (Markdown, JSON, CSV, plots) and a replayable scenario file
     per failing run into ``--out DIR`` (default ``out/sweep_<name>``; a re-run resumes) and prints
     the summary. Exit 0 when the sweep completes, whatever the verdicts; 2 for bad input.
@@ -58,8 +58,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Sequence
 
-from . import __version__
-from .checks import json_safe
+from cse1 import __version__
+from cse1.checks import json_safe
 
 __all__ = ["main", "build_parser", "DemoSettings", "demo_settings"]
 
@@ -110,8 +110,8 @@ def demo_settings(quick: bool) -> DemoSettings:
 
 def _run_trials(settings: DemoSettings, progress: bool, which=("turning", "zigzag")):
     """Run the demo's trials on the MuJoCo physics; returns {name: result}."""
-    from .manoeuvres import turning_circle, zigzag
-    from .sim import Simulator
+    from cse1.physics.manoeuvres import turning_circle, zigzag
+    from cse1.physics.sim import Simulator
 
     out = {}
     with Simulator(dt=settings.dt) as sim:
@@ -132,7 +132,7 @@ def _trial_overlays(trial):
     """Overlays of a trial video: the approach course as a WP path, start and execute as WPs."""
     import numpy as np
 
-    from .overlays import Overlays
+    from cse1.guidance.overlays import Overlays
 
     res = trial.sim
     k = int(np.searchsorted(res.t, trial.t_execute))
@@ -145,7 +145,7 @@ def _trial_overlays(trial):
 
 def _write_trial_video(path, trials, *, fps, speed, view, inset, width, height, progress, still=None):
     """Render the trials one after the other into one video; optionally save a still."""
-    from .render import VideoWriter, render_frames
+    from cse1.viz.render import VideoWriter, render_frames
 
     n = 0
     with VideoWriter(path, fps=fps) as w:
@@ -176,7 +176,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     print(turning.summary())
     print(zz.summary())
 
-    from .plots import plot_manoeuvres, plt
+    from cse1.viz.plots import plot_manoeuvres, plt
 
     fig = plot_manoeuvres(turning, zz)
     png = out / "demo_manoeuvres.png"
@@ -193,8 +193,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     written = [png, js]
     # the main job: the autonomous transit of thesis 6.5 with the full GNC loop on MuJoCo,
     # pragmatic and optimal generators side by side
-    from .gnc import GNCParams, run_gnc
-    from .report import write_report
+    from cse1.systems.gnc import GNCParams, run_gnc
+    from cse1.systems.report import write_report
 
     q = args.quick
     T_max = 40.0 if q else None
@@ -225,13 +225,13 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _gl_backend() -> str:
-    from . import _gl
+    from cse1.viz import _gl
 
     return _gl.backend() or "default"
 
 
 def _cmd_video(args: argparse.Namespace) -> int:
-    from .errors import ParameterError
+    from cse1.errors import ParameterError
 
     if Path(args.out).suffix.lower() not in (".mp4", ".gif"):
         raise ParameterError(f"--out must end in .mp4 or .gif, got {args.out!r}")
@@ -249,8 +249,8 @@ def _cmd_video(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .errors import ParameterError
-    from .scenarios import available, load
+    from cse1.errors import ParameterError
+    from cse1.systems.scenarios import available, load
 
     if args.list:
         for name in available():
@@ -269,7 +269,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise ParameterError("--report needs the full GNC loop (--loop gnc); the LOS loop has --plot/--video/--json")
     if args.generator or args.current:
         raise ParameterError("--generator and --current belong to the full GNC loop (--loop gnc)")
-    from .runner import run
+    from cse1.systems.runner import run
 
     print(f"cse1 run {sc.name}: {len(sc.ships)} target ship(s), {args.vessel} vessel")
     log = run(sc, vessel=args.vessel, seed=args.seed, T_max=args.T_max, progress=progress)
@@ -283,7 +283,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _write_run_outputs(args: argparse.Namespace, log, overlays_at, payload: dict, progress: bool) -> None:
     """``--plot`` (snapshots of ``log``), ``--json`` (``payload``) and ``--video`` of a run."""
     if args.plot:
-        from .plots import plt
+        from cse1.viz.plots import plt
 
         fig = log.plot()
         fig.savefig(args.plot, dpi=110)
@@ -293,7 +293,7 @@ def _write_run_outputs(args: argparse.Namespace, log, overlays_at, payload: dict
         Path(args.json).write_text(json.dumps(json_safe(payload), indent=2) + "\n")
         print(f"wrote {args.json}")
     if args.video:
-        from .render import VideoWriter, render_frames
+        from cse1.viz.render import VideoWriter, render_frames
 
         run = getattr(log, "run", log)  # a GNCLog renders through its planner-level RunLog
         n = 0
@@ -309,20 +309,20 @@ def _write_run_outputs(args: argparse.Namespace, log, overlays_at, payload: dict
 
 def _parse_current(text: str):
     """``SPEED,DIRECTION``: speed [m/s], direction the water flows towards [deg from North]."""
-    from .errors import ParameterError
+    from cse1.errors import ParameterError
 
     try:
         speed, direction = (float(v) for v in text.split(","))
     except ValueError:
         raise ParameterError(f"--current must be SPEED,DIRECTION (m/s, deg towards from North), got {text!r}") from None
-    from .current import Current
+    from cse1.physics.current import Current
 
     return Current(speed=speed, direction=math.radians(direction))
 
 
 def _run_gnc(args: argparse.Namespace, sc, progress: bool) -> int:
     """``cse1 run --loop gnc``: the full GNC loop on MuJoCo, one run per generator."""
-    from .gnc import GNCParams, run_gnc
+    from cse1.systems.gnc import GNCParams, run_gnc
 
     gens = ("pragmatic", "optimal") if args.generator in (None, "both") else (args.generator,)
     params = GNCParams() if not args.current else GNCParams(current=_parse_current(args.current))
@@ -333,7 +333,7 @@ def _run_gnc(args: argparse.Namespace, sc, progress: bool) -> int:
         print(logs[g].summary())
     first = logs[gens[0]]
     if args.report:
-        from .report import write_report
+        from cse1.systems.report import write_report
 
         files = write_report(logs, args.report, video=not args.no_video, fps=args.fps, speed=args.speed,
                              width=args.width, height=args.height, progress=progress)
@@ -347,7 +347,7 @@ def _run_gnc(args: argparse.Namespace, sc, progress: bool) -> int:
 
 
 def _write_text(path, text: str) -> None:
-    from .errors import InputError
+    from cse1.errors import InputError
 
     try:
         Path(path).write_text(text, encoding="utf-8")
@@ -363,8 +363,8 @@ def _print_report(report) -> None:
 
 
 def _cmd_grade(args: argparse.Namespace) -> int:
-    from .errors import Cse1Error
-    from .grading import grade_notebook
+    from cse1.errors import Cse1Error
+    from cse1.course.grading import grade_notebook
 
     parser = args.parser
     if args.timeout is not None and not args.timeout > 0:
@@ -397,8 +397,8 @@ def _grade_folder(args: argparse.Namespace) -> int:
     import csv
     import io
 
-    from .errors import Cse1Error, InputError
-    from .grading import grade_notebook
+    from cse1.errors import Cse1Error, InputError
+    from cse1.course.grading import grade_notebook
 
     folder = Path(args.folder)
     if not folder.is_dir():
@@ -446,8 +446,8 @@ def _grade_folder(args: argparse.Namespace) -> int:
 
 def _sweep_spec(args: argparse.Namespace):
     """The SweepSpec of ``cse1 sweep``: a spec file with the options on top, or the options alone."""
-    from .errors import ParameterError
-    from .sweep import SweepSpec, load_spec
+    from cse1.errors import ParameterError
+    from cse1.systems.sweep import SweepSpec, load_spec
 
     given = [o for o, v in (("--suite", args.suite), ("--random", args.random), ("--spec", args.spec)) if v is not None]
     if len(given) != 1:
@@ -473,8 +473,8 @@ def _sweep_spec(args: argparse.Namespace):
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from .errors import ParameterError
-    from .sweep import sweep
+    from cse1.errors import ParameterError
+    from cse1.systems.sweep import sweep
 
     spec = _sweep_spec(args)
     if args.workers is not None and args.workers < 1:
@@ -491,7 +491,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_course_build(args: argparse.Namespace) -> int:
-    from . import course
+    from cse1.course import builder as course
 
     paths = course.build(solutions=args.solutions, lessons=args.lessons, check=args.check)
     for p in paths:
@@ -568,7 +568,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sw = sub.add_parser("sweep", help="a Monte Carlo COLREGs sweep: many encounters, judged by the rules, in parallel")
     src = sw.add_argument_group("what to run (exactly one)")
-    src.add_argument("--suite", metavar="NAME", help="a scenario suite (cse1.suites: thesis, imazu, congested)")
+    src.add_argument("--suite", metavar="NAME", help="a scenario suite (cse1.systems.suites: thesis, imazu, congested)")
     src.add_argument("--random", type=int, metavar="N", help="N random encounters (docs/sweeps.md)")
     src.add_argument("--spec", metavar="FILE", help="a sweep spec file (.toml/.json, one [sweep] table)")
     sw.add_argument("--seed", type=int, default=None, help="root seed of the random encounters (default 0)")
@@ -601,7 +601,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     Errors of cse1 (bad input, diverged simulation) are printed as one line on stderr with
     status 2; argparse errors exit with status 2 as usual.
     """
-    from .errors import Cse1Error
+    from cse1.errors import Cse1Error
 
     args = build_parser().parse_args(argv)
     try:

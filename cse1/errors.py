@@ -46,7 +46,7 @@ class ParameterError(InputError):
 
 
 class ScenarioError(InputError):
-    """A scenario (a :class:`cse1.scenarios.Scenario` or a scenario file) is not acceptable.
+    """A scenario (a :class:`cse1.systems.scenarios.Scenario` or a scenario file) is not acceptable.
 
     Raised for files: the message names the file, the key path (e.g. ``ship[2].speed``) and
     the bad value.

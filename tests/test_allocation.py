@@ -18,7 +18,7 @@ from scipy.linalg import null_space
 from scipy.optimize import minimize
 
 import cse1
-from cse1.allocation import (
+from cse1.control.allocation import (
     THRUSTER_NAMES,
     Allocation,
     AllocationParams,
@@ -31,8 +31,8 @@ from cse1.allocation import (
     vsp_polar,
 )
 from cse1.errors import Cse1Error, NonFiniteError, ParameterError, ShapeError
-from cse1.thrusters import ThrusterLayout, ThrusterLimits
-from cse1.vessel import rotation
+from cse1.physics.thrusters import ThrusterLayout, ThrusterLimits
+from cse1.physics.vessel import rotation
 
 # Table 6.2.1b, typed from the thesis: (x, y) in {b}, x forward, y starboard [m]
 VSP1 = (-0.4574, -0.055)
@@ -768,7 +768,7 @@ def test_allocation_applied_to_the_mujoco_model_gives_tau_achieved(sim, tau):
 
 
 def test_axis_limits_are_the_reach_along_each_axis():
-    from cse1.allocation import Allocator
+    from cse1.control.allocation import Allocator
 
     X, Y, N = Allocator().axis_limits()
     # surge: both VSPs fully forward (2 x 1.03 N); the bow thruster cannot help

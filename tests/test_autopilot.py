@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import cse1
-from cse1.autopilot import AutopilotGains, HeadingSpeedAutopilot, follow_waypoints, wrap_angle
+from cse1.control.autopilot import AutopilotGains, HeadingSpeedAutopilot, follow_waypoints, wrap_angle
 from cse1.errors import ParameterError, ShapeError
 
 
@@ -19,7 +19,7 @@ def test_holds_a_straight_course_despite_the_directional_instability():
     assert res.nu[-1, 0] == pytest.approx(0.2, abs=2e-3)
     # without the autopilot the same start diverges from the course
     sim.reset(eta=(0, 0, 0.3), nu=(0.2, 0.02, 0.03))
-    X = cse1.vessel.damping_matrix((0.2, 0, 0), sim.params)[0, 0] * 0.2
+    X = cse1.physics.vessel.damping_matrix((0.2, 0, 0), sim.params)[0, 0] * 0.2
     free = sim.run(tau_fn=lambda t, e, n: (X, 0, 0), T=60.0)
     assert abs(wrap_angle(free.eta[-1, 2] - 0.3)) > 0.3
 

@@ -1,4 +1,4 @@
-"""Tests of cse1.avoidance: the predicted tracks and the manoeuvre chosen by the rules.
+"""Tests of cse1.guidance.avoidance: the predicted tracks and the manoeuvre chosen by the rules.
 
 Truth by construction: straight lines and circles worked out by hand, and every chosen
 manoeuvre checked again with an independent prediction in this file (the TS on its straight
@@ -12,9 +12,9 @@ import math
 import numpy as np
 import pytest
 
-from cse1.avoidance import Duty, ManoeuvreParams, choose_manoeuvre, holds, predict
+from cse1.guidance.avoidance import Duty, ManoeuvreParams, choose_manoeuvre, holds, predict
 from cse1.errors import ParameterError
-from cse1.vessel import LENGTH
+from cse1.physics.vessel import LENGTH
 
 U = 0.2
 SAFE = 2 * LENGTH

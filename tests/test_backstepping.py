@@ -15,14 +15,14 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from cse1.backstepping import (
+from cse1.control.backstepping import (
     BacksteppingGains,
     DesignModel,
     ManeuveringController,
     backstepping_law,
 )
 from cse1.errors import ParameterError, ShapeError
-from cse1.frames import wrap_angle
+from cse1.physics.frames import wrap_angle
 
 MODEL = DesignModel.from_vessel()
 GAINS = BacksteppingGains()

@@ -1,4 +1,4 @@
-"""Tests of cse1.bezier: the septic Bezier path generator (thesis 5.2, 2.2.4-2.2.6, 6.5.2)."""
+"""Tests of cse1.guidance.bezier: the septic Bezier path generator (thesis 5.2, 2.2.4-2.2.6, 6.5.2)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from math import comb
 import numpy as np
 import pytest
 
-from cse1 import bezier
-from cse1.bezier import (
+from cse1.guidance import bezier
+from cse1.guidance.bezier import (
     BezierParams,
     BezierPath,
     CurvatureInfeasibleError,
@@ -39,7 +39,7 @@ def zigzag(n: int = 9, leg: float = 4.0, angle: float = math.radians(35)) -> np.
 @pytest.fixture(scope="module")
 def evaluation_wps() -> np.ndarray:
     """Straight-line hybrid A* WPs on the evaluation map (3 m grid), as in Fig. 6.5.3."""
-    from cse1 import hybrid_astar, scenarios
+    from cse1.guidance import hybrid_astar; from cse1.systems import scenarios
 
     occ, cell, start, goal = scenarios.evaluation_map()
     res = hybrid_astar.plan(occ, cell, start, goal, primitives="straight")
@@ -342,7 +342,7 @@ def test_corridor_breadth_from_an_occupancy_grid_by_hand():
 
 
 def test_zeta_from_the_occupancy_gives_a_collision_free_path(evaluation_wps):
-    from cse1 import scenarios
+    from cse1.systems import scenarios
 
     occ, cell, _, _ = scenarios.evaluation_map()
     W = evaluation_wps

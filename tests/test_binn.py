@@ -1,4 +1,4 @@
-"""The BINN guidance map (cse1.binn): shunting model (4.1.1), landscape (4.2.1), dynamics.
+"""The BINN guidance map (cse1.guidance.binn): shunting model (4.1.1), landscape (4.2.1), dynamics.
 
 Independent truth only: weights worked out by hand and from cell centres (the grid convention),
 dense weight matrices built here cell by cell, (4.1.1) integrated by scipy's solve_ivp and
@@ -16,8 +16,8 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
-from cse1 import binn
-from cse1.binn import (
+from cse1.guidance import binn
+from cse1.guidance.binn import (
     BINN,
     BINNConvergenceError,
     BINNParams,

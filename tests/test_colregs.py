@@ -1,4 +1,4 @@
-"""Tests of cse1.colregs: encounter classification on hand-made geometries (Rules 13-15, 17)."""
+"""Tests of cse1.guidance.colregs: encounter classification on hand-made geometries (Rules 13-15, 17)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from cse1.colregs import ColregsParams, Encounter, EncounterTracker, beam_offsets, classify, geometry
+from cse1.guidance.colregs import ColregsParams, Encounter, EncounterTracker, beam_offsets, classify, geometry
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
 
 E = Encounter

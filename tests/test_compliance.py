@@ -1,4 +1,4 @@
-"""Tests of cse1.compliance: the COLREGs evaluator judged on hand-built trajectories.
+"""Tests of cse1.systems.compliance: the COLREGs evaluator judged on hand-built trajectories.
 
 Every trajectory is made here: the OS from legs of (duration, heading, speed) flown with a finite
 turn rate and acceleration, the TS on straight lines (or legs), sampled at 0.5 s unless a test says
@@ -15,7 +15,7 @@ import re
 import numpy as np
 import pytest
 
-from cse1.compliance import (
+from cse1.systems.compliance import (
     RULES,
     ComplianceParams,
     Track,
@@ -25,7 +25,7 @@ from cse1.compliance import (
     evaluate_run,
 )
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
-from cse1.vessel import LENGTH
+from cse1.physics.vessel import LENGTH
 
 D = math.radians
 DT = 0.5       # [s] sample interval
@@ -799,7 +799,7 @@ def test_evaluation_compliant_run_has_no_failures():
 
 @pytest.fixture(scope="module")
 def head_on_run():
-    from cse1.runner import run
+    from cse1.systems.runner import run
 
     return run("head_on", vessel="kinematic")
 

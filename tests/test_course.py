@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cse1 import course
-from cse1.course import BEGIN, END, CourseError, stub_source, student_notebook
+from cse1.course import builder as course
+from cse1.course.builder import BEGIN, END, CourseError, stub_source, student_notebook
 
 ROOT = Path(__file__).resolve().parents[1]
 SOLUTIONS = sorted((ROOT / "course" / "solutions").glob("[0-9][0-9]_*.ipynb"))
@@ -206,7 +206,7 @@ def test_student_notebook_leaks_no_solution(path):
 
 @pytest.mark.parametrize("path", SOLUTIONS, ids=IDS)
 def test_solution_scores_full_and_stub_scores_zero(path):
-    from cse1 import grading
+    from cse1.course import grading
 
     full = grading.grade_notebook(path)
     assert full.max_score > 0 and len(full.tests) >= 3
@@ -417,7 +417,7 @@ def _wrong_id(case) -> str:
 def _exercise_namespace(lesson: str, function: str | None = None, edit=None) -> tuple[dict, str]:
     """The solution's exercise cells of ``lesson`` run into a fresh namespace (as the grader's child
     does: numpy preloaded), with ``edit`` applied to the cell defining ``function``."""
-    from cse1.grading import exercise_cells
+    from cse1.course.grading import exercise_cells
 
     (path,) = [p for p in SOLUTIONS if p.name.startswith(f"{lesson}_")]
     cells = [c["source"] for c in exercise_cells(_load(path))]
@@ -438,8 +438,8 @@ def _exercise_namespace(lesson: str, function: str | None = None, edit=None) -> 
 @pytest.mark.parametrize("lesson", sorted(WRONG_VERSIONS), ids=[f"lesson{x}" for x in sorted(WRONG_VERSIONS)])
 def test_solution_passes_the_graded_tests_in_process(lesson):
     """The starting point of the wrong versions: the solution's own cells pass every test of each function."""
-    from cse1.grading import tests_for
-    from cse1.grading.core import run_tests
+    from cse1.course.grading import tests_for
+    from cse1.course.grading.core import run_tests
 
     ns, name = _exercise_namespace(lesson)
     functions = {w[0] for w in WRONG_VERSIONS[lesson]}
@@ -450,8 +450,8 @@ def test_solution_passes_the_graded_tests_in_process(lesson):
 
 @pytest.mark.parametrize("case", WRONG_CASES, ids=[_wrong_id(c) for c in WRONG_CASES])
 def test_wrong_version_is_caught(case):
-    from cse1.grading import tests_for
-    from cse1.grading.core import run_tests
+    from cse1.course.grading import tests_for
+    from cse1.course.grading.core import run_tests
 
     lesson, function, what, edit = case
     ns, name = _exercise_namespace(lesson, function, edit)

@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 import cse1
-from cse1 import reference
-from cse1.current import Current
+from cse1.physics import reference
+from cse1.physics.current import Current
 from cse1.errors import NonFiniteError, ParameterError
-from cse1.reference import PiecewiseConstant
-from cse1.vessel import VesselParams, damping_matrix, mass_matrix, rigid_body_mass_matrix, rotation
+from cse1.physics.reference import PiecewiseConstant
+from cse1.physics.vessel import VesselParams, damping_matrix, mass_matrix, rigid_body_mass_matrix, rotation
 
 POS_TOL = 1e-4  # m, as tests/test_physics.py
 PSI_TOL = 1e-4  # rad
@@ -183,11 +183,11 @@ def test_rigid_body_identity_holds_for_both_parametrisations(x_g):
 
 
 def test_reference_matrices_are_those_of_the_vessel_module():
-    """The reference writes (A.1)-(A.2) out by itself; they must be cse1.vessel's."""
+    """The reference writes (A.1)-(A.2) out by itself; they must be cse1.physics.vessel's."""
     p = VesselParams.lab_code(x_g=0.05)
     nu = np.array([0.3, -0.1, 0.2])
     np.testing.assert_array_equal(reference._m_rb(p) + reference._m_a(p), mass_matrix(p))
-    np.testing.assert_allclose(reference._c_rb(nu, p) + reference._c_a(nu, p), cse1.vessel.coriolis_matrix(nu, p), atol=1e-15)
+    np.testing.assert_allclose(reference._c_rb(nu, p) + reference._c_a(nu, p), cse1.physics.vessel.coriolis_matrix(nu, p), atol=1e-15)
 
 
 # --------------------------------------------------------------------------------------------

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import cse1
-from cse1 import frames
-from cse1.thrusters import ACTUATOR_NAMES, ThrusterLayout, ThrusterLimits, extended_thrust_matrix, saturate, vsp_polar
-from cse1.vessel import VesselParams, rotation
+from cse1.physics import frames
+from cse1.physics.thrusters import ACTUATOR_NAMES, ThrusterLayout, ThrusterLimits, extended_thrust_matrix, saturate, vsp_polar
+from cse1.physics.vessel import VesselParams, rotation
 
 # --------------------------------------------------------------------------------------------
 # frames
@@ -46,7 +46,7 @@ def test_surge_moves_along_the_heading(psi, direction):
 
 
 def test_mujoco_world_pose_maps_to_eta():
-    """The hull body's MuJoCo position and orientation, mapped by cse1.frames, give eta."""
+    """The hull body's MuJoCo position and orientation, mapped by cse1.physics.frames, give eta."""
     sim = cse1.Simulator()
     eta = (4.0, -7.0, 2.2)
     sim.reset(eta=eta)
@@ -107,14 +107,14 @@ def _hull_extent(model):
 
 
 def test_mjcf_main_dimensions_are_table_6_2_1a():
-    model = cse1.sim.load_model()
+    model = cse1.physics.sim.load_model()
     lo, hi = _hull_extent(model)
     assert hi[0] - lo[0] == pytest.approx(1.105, abs=1e-6)  # L over all
     assert hi[1] - lo[1] == pytest.approx(0.248, abs=1e-6)  # B
 
 
 def test_mjcf_file_inertia_is_table_A1():
-    model = cse1.sim.load_model()  # the file as written, before the Simulator touches it
+    model = cse1.physics.sim.load_model()  # the file as written, before the Simulator touches it
     p = VesselParams()
     hull = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "hull")
     assert model.body_mass[hull] == pytest.approx(p.m)
@@ -128,11 +128,11 @@ def test_simulator_mass_matrix_is_M_RB_of_table_A1():
         sim = cse1.Simulator(params=p)
         M = np.zeros((3, 3))
         mujoco.mj_fullM(sim.model, sim.data, M)  # at eta = 0, joint space is {b}
-        np.testing.assert_allclose(M, cse1.vessel.rigid_body_mass_matrix(p), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(M, cse1.physics.vessel.rigid_body_mass_matrix(p), rtol=1e-12, atol=1e-12)
 
 
 def test_mjcf_thruster_sites_are_table_6_2_1b():
-    model = cse1.sim.load_model()
+    model = cse1.physics.sim.load_model()
     layout = ThrusterLayout()
     for name, (x, y) in (("vsp1", layout.vsp1), ("vsp2", layout.vsp2), ("bt", layout.bt)):
         sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, name)
@@ -141,7 +141,7 @@ def test_mjcf_thruster_sites_are_table_6_2_1b():
 
 
 def test_mjcf_has_water_light_and_top_camera():
-    model = cse1.sim.load_model()
+    model = cse1.physics.sim.load_model()
     assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "water") >= 0
     assert model.nlight >= 1
     cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "top")

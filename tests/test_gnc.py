@@ -19,10 +19,10 @@ import numpy as np
 import pytest
 
 from cse1.errors import ParameterError
-from cse1.frames import wrap_angle
-from cse1.gnc import GNCParams, compare_generators, deviation_kpis, run_gnc
-from cse1.observer import ObserverGains
-from cse1.vessel import LENGTH
+from cse1.physics.frames import wrap_angle
+from cse1.systems.gnc import GNCParams, compare_generators, deviation_kpis, run_gnc
+from cse1.navigation.observer import ObserverGains
+from cse1.physics.vessel import LENGTH
 
 L = LENGTH
 
@@ -40,7 +40,7 @@ def _run(name):
 def _hull_touches_obstacle(log, every: int = 5):
     """The first time [s] CSEI's hull outline (plots.hull_polygon, edges sampled every ~2 cm)
     is inside an obstructed cell, or None."""
-    from cse1.plots import hull_polygon
+    from cse1.viz.plots import hull_polygon
 
     sc = log.scenario
     dX, dY = sc.cell
@@ -125,7 +125,7 @@ def test_log_agrees_with_independent_recomputation():
         path = log.paths[int(log.path_index[k])][1]
         np.testing.assert_allclose(log.eta_d[k], path.eta_d(log.s[k]), atol=1e-12)
     # the allocation's tau is what the actuators give: tau_achieved = B_e u
-    from cse1.allocation import Allocator
+    from cse1.control.allocation import Allocator
 
     B = Allocator().thrust_matrix
     np.testing.assert_allclose(log.tau_achieved, log.u @ B.T, atol=1e-9)
@@ -169,9 +169,9 @@ def test_a_current_is_taken_up_by_the_bias_estimate():
     # 3.1.2 in the physics (nu_r = nu - nu_c), unknown to the controller: b_hat must absorb the
     # current's force on the still-water model, f_b = C_A(nu)nu + D(nu)nu - C_A(nu_r)nu_r
     # - D(nu_r)nu_r + M_A nu_c_dot (in {b}), computed here from the logged true states with
-    # cse1.vessel's App. A matrices; b_hat is compared with the run without the current
-    from cse1.current import Current
-    from cse1.vessel import VesselParams, added_mass_matrix, coriolis_added_mass, damping_matrix, rotation
+    # cse1.physics.vessel's App. A matrices; b_hat is compared with the run without the current
+    from cse1.physics.current import Current
+    from cse1.physics.vessel import VesselParams, added_mass_matrix, coriolis_added_mass, damping_matrix, rotation
 
     cur = Current(speed=0.05, direction=math.pi)  # 5 cm/s flowing South
     log = run_gnc("evaluation", params=GNCParams(current=cur), T_max=150.0)
@@ -245,7 +245,7 @@ def test_bad_params():
 @pytest.mark.parametrize("psi0, psi1", [(0.0, 0.6), (0.0, -1.2), (2.0, 2.0 + math.pi / 2), (-3.0, 3.0), (1.0, 1.05),
                                         (0.3, 0.3 + math.radians(20.0))])
 def test_heading_leg_turns_on_a_circle_then_runs_straight(psi0, psi1):
-    from cse1.gnc import HEADING_LEG, heading_leg
+    from cse1.systems.gnc import HEADING_LEG, heading_leg
 
     R, chord = 1.66, 1.0
     p0 = np.array([5.0, -3.0])

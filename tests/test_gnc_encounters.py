@@ -14,8 +14,8 @@ import math
 import numpy as np
 import pytest
 
-from cse1.frames import wrap_angle
-from cse1.gnc import run_gnc
+from cse1.physics.frames import wrap_angle
+from cse1.systems.gnc import run_gnc
 
 ENCOUNTERS = ("head_on", "give_way", "overtaking_port", "overtaking_starboard", "stand_on",
               "random_head_on", "random_give_way", "crossing_and_head_on")

@@ -1,4 +1,4 @@
-"""The autograder (cse1.grading): graded tests, check(), grade_notebook in a child process, CLI.
+"""The autograder (cse1.course.grading): graded tests, check(), grade_notebook in a child process, CLI.
 
 Everything runs on a throwaway lesson: a graded tests module written into a temporary folder
 (passed as ``module=`` / ``--tests``) and notebooks built with nbformat, whose scores are known
@@ -17,10 +17,10 @@ from pathlib import Path
 
 import pytest
 
-from cse1 import grading
+from cse1.course import grading
 from cse1.cli import main
 from cse1.errors import Cse1Error, ParameterError
-from cse1.grading import GradeReport, check, grade_notebook, graded
+from cse1.course.grading import GradeReport, check, grade_notebook, graded
 
 nbformat = pytest.importorskip("nbformat")
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
@@ -29,7 +29,7 @@ LESSON = '''
 """A throwaway lesson for the grader's tests."""
 import numpy as np
 
-from cse1.grading import graded
+from cse1.course.grading import graded
 
 
 @graded(points=2, timeout=2, function="add", hint="use +")
@@ -338,7 +338,7 @@ def test_check_runs_in_process_with_time_limits(lesson, capsys):
 
 def test_check_defaults_to_the_callers_globals(lesson, capsys):
     g = {"add": _add, "LESSON": str(lesson)}
-    exec("from cse1.grading import check\nreport = check('99', module=LESSON, quiet=True)", g)
+    exec("from cse1.course.grading import check\nreport = check('99', module=LESSON, quiet=True)", g)
     r = g["report"]
     assert capsys.readouterr().out == ""
     t = by_name(r)
@@ -358,7 +358,7 @@ def test_check_off_the_main_thread_runs_without_limits(lesson):
 
 
 def test_check_grades_the_students_function_behind_a_fallback(lesson):
-    from cse1.course import fallback
+    from cse1.course.builder import fallback
 
     def add(a, b):
         raise NotImplementedError("Exercise not done yet: add them")

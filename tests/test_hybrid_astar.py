@@ -1,4 +1,4 @@
-"""Hybrid A* (cse1.hybrid_astar) and the grid A* baseline, against independent truth.
+"""Hybrid A* (cse1.guidance.hybrid_astar) and the grid A* baseline, against independent truth.
 
 Truth written here, not taken from the module: segment-box intersection by the separating-axis
 test, arc-box intersection by circle-edge intersection with the arc's angular sweep, dense
@@ -25,10 +25,10 @@ from scipy import ndimage
 from scipy.sparse import lil_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from cse1 import hybrid_astar as ha
+from cse1.guidance import hybrid_astar as ha
 from cse1.errors import Cse1Error, InputError, NonFiniteError, ParameterError, ShapeError
-from cse1.grid_astar import grid_astar
-from cse1.hybrid_astar import (
+from cse1.guidance.grid_astar import grid_astar
+from cse1.guidance.hybrid_astar import (
     R_MIN,
     HybridAStarParams,
     cell_exit_length,
@@ -37,7 +37,7 @@ from cse1.hybrid_astar import (
     thesis_segment_cells,
     turn_lower_bound,
 )
-from cse1.scenarios import evaluation_map
+from cse1.systems.scenarios import evaluation_map
 
 CELL = (3.0, 3.0)
 D_SEG = math.sqrt(18.0 + 1e-5)  # (4.2.7) for 3 m cells
@@ -540,7 +540,7 @@ def test_neural_factor_never_exceeds_the_euclidean_distance():
 def _landscapes(occ, goal):
     out = [("synthetic", synthetic_activity(occ, goal))]
     try:
-        from cse1.binn import BINN
+        from cse1.guidance.binn import BINN
     except ImportError:
         return out
     out.append(("BINN", BINN(occ.shape, cell=CELL).steady_state(occ, (int(goal[0] // 3), int(goal[1] // 3)))))

@@ -1,4 +1,4 @@
-"""Tests of cse1.kinematic: the kinematic vessel (2.1.2) with its heading and speed loop."""
+"""Tests of cse1.physics.kinematic: the kinematic vessel (2.1.2) with its heading and speed loop."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from cse1.errors import NonFiniteError, NonFiniteParameterError, ParameterError, ShapeError
-from cse1.hybrid_astar import R_MIN, HybridAStarParams
-from cse1.kinematic import DEFAULT_TURN_RADIUS, KinematicParams, KinematicRun, KinematicVessel
+from cse1.guidance.hybrid_astar import R_MIN, HybridAStarParams
+from cse1.physics.kinematic import DEFAULT_TURN_RADIUS, KinematicParams, KinematicRun, KinematicVessel
 
 
 def _wrap(a: float) -> float:

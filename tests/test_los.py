@@ -1,5 +1,5 @@
-"""Tests of cse1.los: the LOS law (5.4.1)-(5.4.3) and the waypoint guidance, also closed-loop
-with the kinematic vessel of cse1.kinematic."""
+"""Tests of cse1.guidance.los: the LOS law (5.4.1)-(5.4.3) and the waypoint guidance, also closed-loop
+with the kinematic vessel of cse1.physics.kinematic."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from cse1.errors import InputError, NonFiniteError, NonFiniteParameterError, ParameterError, ShapeError
-from cse1.kinematic import KinematicParams, KinematicVessel
-from cse1.los import (
+from cse1.physics.kinematic import KinematicParams, KinematicVessel
+from cse1.guidance.los import (
     MIN_SEGMENT_LENGTH,
     LOSCommand,
     LOSGuidance,

@@ -22,10 +22,10 @@ import numpy as np
 import pytest
 
 import cse1
-from cse1 import manoeuvres as mv
+from cse1.physics import manoeuvres as mv
 from cse1.cli import main
 from cse1.errors import ParameterError, ShapeError
-from cse1.plots import HULL_BEAM, HULL_LENGTH, hull_polygon, plot_manoeuvres, plot_track
+from cse1.viz.plots import HULL_BEAM, HULL_LENGTH, hull_polygon, plot_manoeuvres, plot_track
 
 # a brisk trial on the physics: 1 N forward (0.58 m/s), 0.5 N m turning moment
 X_FWD, N_TURN = 1.0, 0.5
@@ -366,7 +366,7 @@ def test_demo_quick_writes_json_and_png(tmp_path, capsys):
     assert json.loads((tmp_path / "demo_kpis.json").read_text())["runs"]["optimal"]["generator"] == "optimal"
     assert "summary: gnc_crossing" in out.splitlines()[-1]
     # the rendered video and still (offscreen MuJoCo)
-    from cse1.render import video_frame_count
+    from cse1.viz.render import video_frame_count
 
     mp4, still = tmp_path / "demo.mp4", tmp_path / "demo.png"
     assert str(mp4) in out and str(still) in out
@@ -375,7 +375,7 @@ def test_demo_quick_writes_json_and_png(tmp_path, capsys):
 
 
 def test_cli_video_writes_a_gif(tmp_path):
-    from cse1.render import video_frame_count
+    from cse1.viz.render import video_frame_count
 
     gif = tmp_path / "turn.gif"
     args = ["video", "turning", "--quick", "--out", str(gif), "--fps", "2", "--speed", "20",

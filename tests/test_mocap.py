@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 import cse1
-from cse1 import _gl
+from cse1.viz import _gl
 from cse1.errors import ModelError, NonFiniteError, ParameterError, ShapeError
-from cse1.frames import heading_to_mujoco_quat
-from cse1.overlays import Overlays, TargetShip
-from cse1.sim import TS_PARK, load_model, target_ship_bodies
+from cse1.physics.frames import heading_to_mujoco_quat
+from cse1.guidance.overlays import Overlays, TargetShip
+from cse1.physics.sim import TS_PARK, load_model, target_ship_bodies
 
 needs_gl = pytest.mark.skipif(
     _gl.headless() and not _gl.osmesa_available() and _gl.backend() != "egl",
@@ -86,7 +86,7 @@ def test_bad_target_ship_count(bad):
 
 
 def test_adding_target_ships_twice_is_refused(tmp_path):
-    spec = mujoco.MjSpec.from_file(str(cse1.sim.default_model_path()))
+    spec = mujoco.MjSpec.from_file(str(cse1.physics.sim.default_model_path()))
     spec.worldbody.add_body(name="ts0", mocap=True)
     path = tmp_path / "with_ts.xml"
     path.write_text(spec.to_xml())
@@ -98,7 +98,7 @@ def test_simulator_ways_to_get_target_ships():
     assert cse1.Simulator().target_ship_count == 0
     assert cse1.Simulator(target_ships=2).target_ship_count == 2
     assert cse1.Simulator(model=load_model(target_ships=3)).target_ship_count == 3
-    assert cse1.Simulator(model=cse1.sim.default_model_path(), target_ships=1).target_ship_count == 1
+    assert cse1.Simulator(model=cse1.physics.sim.default_model_path(), target_ships=1).target_ship_count == 1
     assert cse1.Simulator(model=load_model(target_ships=2), target_ships=2).target_ship_count == 2
     with pytest.raises(ParameterError, match="has 3 target-ship bodies"):
         cse1.Simulator(model=load_model(target_ships=3), target_ships=2)
@@ -217,11 +217,11 @@ def test_model_without_target_ships_names_the_count():
 
 
 def test_non_mocap_body_named_like_a_target_ship_is_refused():
-    spec = mujoco.MjSpec.from_file(str(cse1.sim.default_model_path()))
+    spec = mujoco.MjSpec.from_file(str(cse1.physics.sim.default_model_path()))
     spec.worldbody.add_body(name="ts0").add_geom(size=[0.1, 0, 0], contype=0, conaffinity=0)
     with pytest.raises(ModelError, match="mocap"):
         cse1.Simulator(model=spec.compile())
-    from cse1.render import Renderer
+    from cse1.viz.render import Renderer
 
     with pytest.raises(ModelError, match="mocap"):  # before any OpenGL context is made
         Renderer(spec.compile(), width=W, height=H)
@@ -246,7 +246,7 @@ def _project(r, point, cam_name="chase"):
 
 @needs_gl
 def test_chase_frame_shows_the_target_ship_hull():
-    from cse1.render import Renderer
+    from cse1.viz.render import Renderer
 
     ts = (3.0, 0.3, 0.8)  # ahead of the own ship, which looks North
     with Renderer(load_model(target_ships=2), width=W, height=H) as r:
@@ -272,7 +272,7 @@ def test_chase_frame_shows_the_target_ship_hull():
 @needs_gl
 @pytest.mark.parametrize("psi", [0.5, -0.5, 1.9])
 def test_chart_frame_puts_the_hull_at_the_pose_along_the_heading(psi):
-    from cse1.render import ChartView, Renderer
+    from cse1.viz.render import ChartView, Renderer
 
     view = ChartView(center=(0.0, 0.0), height=4.0)  # 30 px per metre
     with Renderer(load_model(target_ships=1), width=W, height=H) as r:
@@ -293,7 +293,7 @@ def test_chart_frame_puts_the_hull_at_the_pose_along_the_heading(psi):
 
 @needs_gl
 def test_overlay_target_ships_drive_the_bodies():
-    from cse1.render import Renderer
+    from cse1.viz.render import Renderer
 
     ov = Overlays(target_ships=(TargetShip(3.0, 0.3, 0.8, radius=1.0), TargetShip(4.0, -2.0, 0.0),
                                 TargetShip(5.0, 2.0, 1.0)))
@@ -325,7 +325,7 @@ def test_overlay_target_ships_drive_the_bodies():
 
 @needs_gl
 def test_rendering_a_simulator_shows_its_target_ships():
-    from cse1.render import Renderer
+    from cse1.viz.render import Renderer
 
     sim = cse1.Simulator(target_ships=1)
     sim.set_target_ships([(3.0, 0.3, 0.8)])
@@ -347,7 +347,7 @@ def _result(T=2.0):
 
 @needs_gl
 def test_render_frames_builds_a_model_with_target_ships():
-    from cse1 import render
+    from cse1.viz import render
 
     res = _result()
     ov = Overlays(target_ships=(TargetShip(3.0, 0.3, 0.8, radius=1.0), TargetShip(4.0, -1.5, -0.4)))
@@ -368,7 +368,7 @@ def test_render_frames_builds_a_model_with_target_ships():
 
 @needs_gl
 def test_render_frames_grows_the_model_when_more_target_ships_appear():
-    from cse1 import render
+    from cse1.viz import render
 
     res = _result()
     ships = [TargetShip(3.0 + 0.5 * k, -3.0 + k, 0.3 * k) for k in range(6)]

@@ -13,12 +13,12 @@ import math
 import numpy as np
 import pytest
 
-from cse1.autopilot import HeadingSpeedAutopilot
-from cse1.backstepping import DesignModel
+from cse1.control.autopilot import HeadingSpeedAutopilot
+from cse1.control.backstepping import DesignModel
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
-from cse1.frames import wrap_angle
-from cse1.observer import GNSSCompass, ObserverGains, PassiveObserver, gain_conditions, observer_model
-from cse1.sim import Simulator
+from cse1.physics.frames import wrap_angle
+from cse1.navigation.observer import GNSSCompass, ObserverGains, PassiveObserver, gain_conditions, observer_model
+from cse1.physics.sim import Simulator
 
 B_THESIS = np.array([0.3, 0.1, 0.02])  # 6.5.1 [N, N, N m] in {n}
 HEADINGS = [0.0, math.pi / 2, math.pi, -math.pi / 2]

@@ -16,11 +16,11 @@ import math
 import numpy as np
 import pytest
 
-from cse1.bezier import BezierPath
+from cse1.guidance.bezier import BezierPath
 from cse1.errors import ParameterError
-from cse1.hybrid_astar import plan
-from cse1.pathfollow import PathFollowParams, follow_path, speed_scale
-from cse1.scenarios import evaluation_map
+from cse1.guidance.hybrid_astar import plan
+from cse1.systems.pathfollow import PathFollowParams, follow_path, speed_scale
+from cse1.systems.scenarios import evaluation_map
 
 
 @functools.lru_cache(maxsize=None)

@@ -1,6 +1,6 @@
 """MuJoCo physics against independent truth: the thesis model integrated by scipy.
 
-The reference (:mod:`cse1.reference`) integrates (3.1.5) with numpy matrices and DOP853; the
+The reference (:mod:`cse1.physics.reference`) integrates (3.1.5) with numpy matrices and DOP853; the
 simulator runs MuJoCo's RK4 with the hydrodynamic callback. Bounds are those of the
 foundation issue: <= 0.1 mm in position and <= 1e-4 rad in heading over 100 s at dt = 0.01 s.
 """
@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 import cse1
-from cse1 import reference
-from cse1.reference import PiecewiseConstant
-from cse1.thrusters import ThrusterLimits, extended_thrust_matrix
-from cse1.vessel import VesselParams, acceleration, rotation, skew
+from cse1.physics import reference
+from cse1.physics.reference import PiecewiseConstant
+from cse1.physics.thrusters import ThrusterLimits, extended_thrust_matrix
+from cse1.physics.vessel import VesselParams, acceleration, rotation, skew
 
 POS_TOL = 1e-4  # m
 PSI_TOL = 1e-4  # rad
@@ -112,7 +112,7 @@ def test_straight_line_instability_grows_at_the_linearised_rate():
     growing at that rate.
     """
     p = VesselParams()
-    X = cse1.vessel.damping_matrix((0.2, 0, 0), p)[0, 0] * 0.2  # thrust for steady 0.2 m/s
+    X = cse1.physics.vessel.damping_matrix((0.2, 0, 0), p)[0, 0] * 0.2  # thrust for steady 0.2 m/s
     h = 1e-7
     J = np.zeros((2, 2))
     for k in range(2):
@@ -197,7 +197,7 @@ def test_added_mass_is_not_dropped():
     sim.step(tau=(0.0, 1.0, 0.0))
     # over one step from rest the sway acceleration is ~ Y / (effective mass)
     p = sim.params
-    M = cse1.vessel.mass_matrix(p)
+    M = cse1.physics.vessel.mass_matrix(p)
     expected = np.linalg.solve(M, [0.0, 1.0, 0.0])[1]
     v_dot = sim.nu[1] / sim.dt
     assert v_dot == pytest.approx(expected, rel=2e-3)
@@ -210,9 +210,9 @@ def test_added_mass_is_not_dropped():
 
 
 def _energy_and_dissipation(res, p):
-    M = cse1.vessel.mass_matrix(p)
+    M = cse1.physics.vessel.mass_matrix(p)
     E = 0.5 * np.einsum("ni,ij,nj->n", res.nu, M, res.nu)
-    P_d = np.array([cse1.vessel.damping_power(n, p) for n in res.nu])
+    P_d = np.array([cse1.physics.vessel.damping_power(n, p) for n in res.nu])
     P_in = np.einsum("ni,ni->n", res.tau, res.nu)
     return E, P_d, P_in
 
@@ -238,10 +238,10 @@ def test_power_balance_with_tau_zero(seed):
 
 
 def test_energy_can_grow_briefly_because_table_A2_damping_is_not_passive():
-    """Documented in cse1.vessel: v and r of opposite sign make nu^T D nu negative."""
+    """Documented in cse1.physics.vessel: v and r of opposite sign make nu^T D nu negative."""
     p = VesselParams()
     nu0 = (0.0, 0.1, -0.05)
-    assert cse1.vessel.damping_power(nu0, p) < 0
+    assert cse1.physics.vessel.damping_power(nu0, p) < 0
     sim = cse1.Simulator()
     sim.reset(nu=nu0)
     res = sim.run(T=2.0)
@@ -249,7 +249,7 @@ def test_energy_can_grow_briefly_because_table_A2_damping_is_not_passive():
     assert E[10] > E[0]
     # and the reference says the same, so it is the model, not the simulator
     ref = reference.simulate(2.0, nu0=nu0)
-    E_ref = 0.5 * np.einsum("ni,ij,nj->n", ref.nu, cse1.vessel.mass_matrix(p), ref.nu)
+    E_ref = 0.5 * np.einsum("ni,ij,nj->n", ref.nu, cse1.physics.vessel.mass_matrix(p), ref.nu)
     assert E_ref[10] > E_ref[0]
 
 
@@ -283,7 +283,7 @@ def test_reference_reaches_the_steady_speed_of_the_damping_law():
 
     p = VesselParams()
     X = 2.0
-    u_ss = brentq(lambda u: cse1.vessel.damping_matrix((u, 0, 0), p)[0, 0] * u - X, 0.0, 5.0)
+    u_ss = brentq(lambda u: cse1.physics.vessel.damping_matrix((u, 0, 0), p)[0, 0] * u - X, 0.0, 5.0)
     ref = reference.simulate(300.0, tau=(X, 0.0, 0.0), dt_out=1.0)
     assert ref.nu[-1, 0] == pytest.approx(u_ss, rel=1e-6)
     # and MuJoCo gets there too

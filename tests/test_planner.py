@@ -1,10 +1,10 @@
-"""Tests of cse1.planner: the receding-horizon planner (4.2.1, 4.2.5, 6.4) without MuJoCo.
+"""Tests of cse1.guidance.planner: the receding-horizon planner (4.2.1, 4.2.5, 6.4) without MuJoCo.
 
 Closed loops drive a trivial unicycle here (x += u h cos psi, y += u h sin psi, heading set at
 once towards the first forwarded waypoint, or to ``out.heading`` at ``out.speed`` in the
 heading modes), or the kinematic vessel with LOS for the thesis head-on. Truth is independent
 of the planner: collision checks by sampling the waypoint polylines against the obstacle cells,
-CPA geometry from cse1.colregs.geometry, rules from cse1.colregs.classify, predicted tracks of a
+CPA geometry from cse1.guidance.colregs.geometry, rules from cse1.guidance.colregs.classify, predicted tracks of a
 manoeuvre integrated here (a turn at U / R, then straight; a stop decaying as exp(-t / 8 s)),
 and hand-made geometry.
 
@@ -23,14 +23,14 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-import cse1.planner as planner_mod
-from cse1.colregs import ColregsParams, Encounter, RegionParams, classify, geometry
+import cse1.guidance.planner as planner_mod
+from cse1.guidance.colregs import ColregsParams, Encounter, RegionParams, classify, geometry
 from cse1.errors import Cse1Error, InputError, NonFiniteError, ParameterError, ShapeError
-from cse1.kinematic import KinematicVessel
-from cse1.los import LOSGuidance, LOSParams
-from cse1.overlays import TargetShip
-from cse1.planner import HEADING_MODES, MODES, PlannerOutput, PlannerParams, RecedingHorizonPlanner
-from cse1.world import World, thesis_target_ship
+from cse1.physics.kinematic import KinematicVessel
+from cse1.guidance.los import LOSGuidance, LOSParams
+from cse1.guidance.overlays import TargetShip
+from cse1.guidance.planner import HEADING_MODES, MODES, PlannerOutput, PlannerParams, RecedingHorizonPlanner
+from cse1.guidance.world import World, thesis_target_ship
 
 E = Encounter
 CELL = (3.0, 3.0)
@@ -40,7 +40,7 @@ R_TS = L / 2
 EMPTY = np.zeros((14, 14), bool)
 NO_SHIPS = ((), np.zeros((0, 2)))
 SAFE = 2 * L  # PlannerParams.safe_distance: the distance to keep to every TS
-TARGET = SAFE + L  # what a manoeuvre aims at (cse1.avoidance: safe distance + L)
+TARGET = SAFE + L  # what a manoeuvre aims at (cse1.guidance.avoidance: safe distance + L)
 TURN_R = 1.5 * 2.368  # ManoeuvreParams.turn_radius: the predicted turn [m]
 MIN_ALT = math.radians(35.0)  # Rule 8(b): the smallest apparent alteration
 #: the thesis' planner: regions and hybrid A*, DP whenever no path exists (its trap, Fig. 6.4.10)
@@ -158,7 +158,7 @@ def closest(track, ts, vel, horizon, dt=0.1):
 def stopped_threat(os_xy, ts, vel, margin=2 * L, horizon=60.0):
     """The TS's straight track comes within its disk + the OS disk + margin of the OS stopped at
     os_xy, closing now, with the CPA within ``horizon`` (or already that close and closing):
-    closed-form CPA, independent of cse1.colregs."""
+    closed-form CPA, independent of cse1.guidance.colregs."""
     dp = np.array([ts.x - os_xy[0], ts.y - os_xy[1]])
     v = np.asarray(vel, float)
     lim = ts.radius + L / 2 + margin
@@ -510,7 +510,7 @@ def ho_trap(lateral=1.3, heading_deg=20.0):
 def test_ho_trap_geometry_is_head_on_and_inside():
     os_pose, v, ts = ho_trap()
     assert classify(os_pose, v, (ts.x, ts.y, ts.psi), ts_vel(ts)) is E.HEAD_ON
-    from cse1.colregs import avoidance_region
+    from cse1.guidance.colregs import avoidance_region
 
     reg = avoidance_region(E.HEAD_ON, os_pose, U, (ts.x, ts.y, ts.psi), ts.speed, ts.radius)
     assert reg.contains(os_pose[:2])[0]
@@ -543,7 +543,7 @@ def test_trap_fix_escapes_a_head_on_region():
 def test_trap_fix_frees_every_cell_the_os_is_in():
     # the OS on the edge y = 18 m between cells (7, 5) and (7, 6), both region cells
     os_pose, v, ts = ho_trap(lateral=1.5)
-    from cse1.colregs import avoidance_region
+    from cse1.guidance.colregs import avoidance_region
 
     reg = avoidance_region(E.HEAD_ON, os_pose, U, (ts.x, ts.y, ts.psi), ts.speed, ts.radius)
     assert reg.contains([(22.5, 16.5), (22.5, 19.5)]).all()
@@ -976,7 +976,7 @@ def test_dp_never_held_where_a_ts_track_passes_the_stopped_os(params):
 
 
 class FakeSearch:
-    """Replaces cse1.planner.plan: returns given results per call (by primitive kind)."""
+    """Replaces cse1.guidance.planner.plan: returns given results per call (by primitive kind)."""
 
     def __init__(self, results):
         self.results = results  # callable(kind, start) -> (found, waypoints)
@@ -1437,7 +1437,7 @@ def test_overtaking_keeps_clear_until_past_and_clear(u_ts):
     # clear until past and clear - whenever the rule holds and she follows the route, her course
     # has no straight-line CPA within the safe distance + L (the test by which the evaluator
     # begins an encounter), and the evaluator sees one overtaking, compliant
-    from cse1.compliance import Track, evaluate
+    from cse1.systems.compliance import Track, evaluate
 
     psi = math.atan2(1.5 - 40.5, 40.5 - 1.5)
     start, goal = (1.5, 40.5, psi), (40.5, 1.5)
@@ -1506,7 +1506,7 @@ def test_overtaking_keep_clear_ends_at_the_target(before):
     # (the keep-clear turned her 5-10 deg off it for 10-25 s, on a line that ran past the
     # target). Checked here on the course to the target at every update: the distance to the TS
     # until the arrival stays above the safe distance + L/2; and the evaluator finds the run compliant
-    from cse1.compliance import Track, evaluate
+    from cse1.systems.compliance import Track, evaluate
 
     psi = math.atan2(1.5 - 40.5, 40.5 - 1.5)
     start, goal, u_ts = (1.5, 40.5, psi), (40.5, 1.5), 0.08
@@ -1550,7 +1550,7 @@ def test_overtaking_region_leaves_the_target_free_where_it_can(ts_x, goal_y, blo
     # short of the target, no region leaves it free: the target cell is blocked. Nor with the
     # target 6 m to the TS's starboard, the side OT_p closes: the OS would have to cross the
     # TS's track ahead of it to get there (Rule 13); she waits to cross astern
-    from cse1.colregs import avoidance_region
+    from cse1.guidance.colregs import avoidance_region
 
     goal, pose, u_ts = (37.5, goal_y), (16.5, 19.5, 0.0), 0.06
     cell = (12, int(goal_y // 3))
@@ -1577,7 +1577,7 @@ def test_overtaking_region_leaves_the_target_free_where_it_can(ts_x, goal_y, blo
 def test_avoidance_region_sized_by_a_given_distance():
     # OT_p by hand: c = r_ts + L, the bow edge c + U_ts t with t = d / (U - U_ts) up to the 60 s
     # horizon, the starboard side c + max(d, c) (the OS on the TS's track: y_o = 0)
-    from cse1.colregs import avoidance_region
+    from cse1.guidance.colregs import avoidance_region
 
     c = R_TS + L
     for d in (0.0, 4.0, 10.0):
@@ -1616,7 +1616,7 @@ def test_thesis_head_on_closed_loop_passes_port_to_port(params):
             rules.update(out.rules)
             if out.mode == "done":
                 break
-            if out.mode == "path":  # as cse1.runner: hand LOS the forwarded WPs whenever they change
+            if out.mode == "path":  # as cse1.systems.runner: hand LOS the forwarded WPs whenever they change
                 key = (out.segment_start.tobytes(), out.waypoints.tobytes())
                 if key != plan_id:
                     los.set_path(out.waypoints, out.segment_start)
@@ -1669,7 +1669,7 @@ def test_a_loop_of_the_straight_primitives_near_the_map_edge_gives_way_to_the_sh
     # primitives (30 deg steps to the cell exit, a turn on about 8 m) cannot turn within the map
     # and loop 270 deg to starboard; the kinematic ones (R = 2.4 m) turn to port. The planner
     # takes the shorter of the two (measured in a sweep: the OS circled for minutes)
-    from cse1.hybrid_astar import plan
+    from cse1.guidance.hybrid_astar import plan
 
     start, goal = (31.8, 23.1, math.radians(16.0)), (40.5, 1.5)
     straight = math.dist(start[:2], goal)
@@ -1719,9 +1719,9 @@ def test_no_port_turn_for_a_vessel_crossing_from_port_whatever_the_tracker_holds
     # after a release, re-armed at the safe distance; after a rule the tracker took up at the
     # border of the risk test, at TCPA = 180.0 s, which the evaluator never saw) and the route
     # turned the OS 10 deg to port: the 17(c) watch keeps her course, and every rule passes
-    from cse1.compliance import evaluate_run
-    from cse1.runner import run
-    from cse1.sweep import SweepSpec, encounter_scenario
+    from cse1.systems.compliance import evaluate_run
+    from cse1.systems.runner import run
+    from cse1.systems.sweep import SweepSpec, encounter_scenario
 
     sc = case if isinstance(case, str) else encounter_scenario(SweepSpec(n=1000, seed=0, ships=1), case)
     log = run(sc, vessel="kinematic")
@@ -1774,8 +1774,8 @@ def test_direct_line_to_the_target_is_flown_straight_at_it(bearing_deg):
     # to 110 deg off her bow (outside her turning circles), reaches it without orbiting: along the
     # line drawn once (from where she was), LOS turned back onto it and overshot (imazu_17 orbited
     # the target for 250 s at 1-5 m)
-    from cse1.runner import run
-    from cse1.scenarios import Scenario
+    from cse1.systems.runner import run
+    from cse1.systems.scenarios import Scenario
 
     goal = np.array([20.5, 20.5])
     psi = math.radians(-19.0)
@@ -1810,9 +1810,9 @@ def test_a_released_ts_running_on_beside_the_os_does_not_hold_her_off_her_target
     # on beside the OS 2.3 m off on a near-parallel course. With the watch's margin of L after a
     # release (3.3 m) the OS kept off the port turn to her target until she had left the map, and
     # did not arrive in 600 s; at the cruise speed the margin is L/4, and she arrives, compliant
-    from cse1.compliance import evaluate_run
-    from cse1.runner import run
-    from cse1.sweep import SweepSpec, encounter_scenario
+    from cse1.systems.compliance import evaluate_run
+    from cse1.systems.runner import run
+    from cse1.systems.sweep import SweepSpec, encounter_scenario
 
     log = run(encounter_scenario(SweepSpec(n=100, seed=0, ships=2), 64), vessel="kinematic")
     ev = evaluate_run(log)
@@ -1826,9 +1826,9 @@ def test_a_watch_armed_on_the_margin_ends_once_no_cpa_lies_ahead():
     # the watch held until 11 m and kept her from the port turn astern of it: she followed the
     # TS off the map and did not arrive in 600 s. A watch armed on the margin now ends once the
     # range opens beyond the clear range with no CPA ahead at any speed it weighs
-    from cse1.compliance import evaluate_run
-    from cse1.runner import run
-    from cse1.sweep import SweepSpec, encounter_scenario
+    from cse1.systems.compliance import evaluate_run
+    from cse1.systems.runner import run
+    from cse1.systems.sweep import SweepSpec, encounter_scenario
 
     log = run(encounter_scenario(SweepSpec(n=100, seed=0, ships=3), 70), vessel="kinematic")
     ev = evaluate_run(log)
@@ -1840,9 +1840,9 @@ def test_a_stand_on_action_cut_short_is_not_taken_up_with_the_cpa_safe():
     # when that was done, 1.6 s before TS2's CPA (5.9 m, safe), the action was taken up again
     # with a stop that was over at the next update, and the evaluator judged that blip as the
     # stand-on's action for TS0, too small to be apparent (Rule 8)
-    from cse1.compliance import evaluate_run
-    from cse1.runner import run
-    from cse1.sweep import SweepSpec, encounter_scenario
+    from cse1.systems.compliance import evaluate_run
+    from cse1.systems.runner import run
+    from cse1.systems.sweep import SweepSpec, encounter_scenario
 
     log = run(encounter_scenario(SweepSpec(n=100, seed=0, ships=3), 78), vessel="kinematic")
     ev = evaluate_run(log)

@@ -1,4 +1,4 @@
-"""NE plots of the guidance picture, scenario snapshots and time series (cse1.plots).
+"""NE plots of the guidance picture, scenario snapshots and time series (cse1.viz.plots).
 
 Checked against independent truth: the grid convention (cell (i, j) spans North [i dX, (i+1) dX],
 East [j dY, (j+1) dY]), geometry computed here by hand, and the pixels of the rendered figure
@@ -13,12 +13,12 @@ import matplotlib
 import numpy as np
 import pytest
 
-import matplotlib.pyplot as plt  # noqa: E402  (cse1.plots picks Agg when headless)
+import matplotlib.pyplot as plt  # noqa: E402  (cse1.viz.plots picks Agg when headless)
 
-from cse1 import style
+from cse1.viz import style
 from cse1.errors import Cse1Error, NonFiniteError, ParameterError, ShapeError
-from cse1.overlays import Overlays, TargetShip
-from cse1.plots import (
+from cse1.guidance.overlays import Overlays, TargetShip
+from cse1.viz.plots import (
     HULL_BEAM,
     HULL_LENGTH,
     interpolate_poses,
@@ -27,7 +27,7 @@ from cse1.plots import (
     plot_scenario_snapshots,
     plot_time_series,
 )
-from cse1.sim import SimResult
+from cse1.physics.sim import SimResult
 
 
 @pytest.fixture(autouse=True)
@@ -387,7 +387,7 @@ def test_bad_inputs_raise_cse1_errors_naming_the_value():
     fig, ax = plt.subplots()
     with pytest.raises(ParameterError, match="ax must be a matplotlib Axes, got NoneType"):
         plot_overlays(None, Overlays())
-    with pytest.raises(ParameterError, match="overlays must be a cse1.overlays.Overlays, got dict"):
+    with pytest.raises(ParameterError, match="overlays must be a cse1.guidance.overlays.Overlays, got dict"):
         plot_overlays(ax, {"target": (1, 2)})
     with pytest.raises(ShapeError, match=r"own_pose must have shape \(3,\).*got \(4,\)"):
         plot_overlays(ax, Overlays(), own_pose=[1, 2, 3, 4])
@@ -432,7 +432,7 @@ def test_bad_inputs_raise_cse1_errors_naming_the_value():
         plot_time_series(res, what=("nu", "nu"))
     with pytest.raises(ParameterError, match="unknown time series 3"):
         plot_time_series(res, what=[3])
-    with pytest.raises(ParameterError, match="result must be a cse1.sim.SimResult, got tuple"):
+    with pytest.raises(ParameterError, match="result must be a cse1.physics.sim.SimResult, got tuple"):
         plot_time_series((res.t, res.eta))
     bad = SimResult(t=res.t, eta=res.eta[:-1], nu=res.nu, tau=res.tau)
     with pytest.raises(ShapeError, match=r"result.eta must have shape \(21, 3\) like result.t, got \(20, "):

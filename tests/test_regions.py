@@ -1,4 +1,4 @@
-"""Tests of the avoidance regions of cse1.colregs (4.2.5, (4.2.20)) and the trap-fix helpers.
+"""Tests of the avoidance regions of cse1.guidance.colregs (4.2.5, (4.2.20)) and the trap-fix helpers.
 
 Truth is computed here independently of the code under test: region corners from the TS's
 forward and starboard unit vectors (starboard = heading + 90 deg in {n}, x North, y East),
@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from cse1.colregs import (
+from cse1.guidance.colregs import (
     AvoidanceRegion,
     ColregsParams,
     Encounter,

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 import cse1
-from cse1 import _gl, style
+from cse1.viz import _gl, style
 from cse1.errors import ParameterError, ShapeError
-from cse1.overlays import Overlays, TargetShip
+from cse1.guidance.overlays import Overlays, TargetShip
 
-render = pytest.importorskip("cse1.render")
+render = pytest.importorskip("cse1.viz.render")
 
 needs_gl = pytest.mark.skipif(
     _gl.headless() and not _gl.osmesa_available() and _gl.backend() != "egl",
@@ -197,7 +197,7 @@ def test_missing_osmesa_gives_a_clear_error():
         ctypes.util.find_library = lambda name: None if "OSMesa" in name else _find(name)
         import cse1
         sim = cse1.Simulator(); sim.step(tau=(1, 0, 0))   # the physics does not need OpenGL
-        from cse1.render import Renderer
+        from cse1.viz.render import Renderer
         from cse1.errors import SystemDependencyError
         try:
             Renderer(width=64, height=48)
@@ -215,7 +215,7 @@ def test_rendering_works_when_mujoco_was_imported_first():
     code = """
         import mujoco          # before cse1: MuJoCo picks its GL backend now (GLFW)
         import cse1
-        from cse1.render import Renderer
+        from cse1.viz.render import Renderer
         with Renderer(width=64, height=48) as r:
             img = r.render((0, 0, 0), view="chase")
         print("ok", img.shape, img.std() > 5)
@@ -230,7 +230,7 @@ def test_no_noise_at_interpreter_exit():
     """A renderer left open is freed quietly, and MUJOCO_GL the user set is honoured."""
     code = """
         import cse1, os
-        from cse1.render import Renderer
+        from cse1.viz.render import Renderer
         r = Renderer(width=64, height=48)
         r.render((0, 0, 0), view="chase")
         print("backend", os.environ.get("MUJOCO_GL"))

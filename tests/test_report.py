@@ -1,4 +1,4 @@
-"""The GNC report (cse1.report) and ``cse1 run --loop gnc / --report``: every file is written
+"""The GNC report (cse1.systems.report) and ``cse1 run --loop gnc / --report``: every file is written
 and says what the runs measured; bad command lines fail with a clear message."""
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ import pytest
 
 from cse1.cli import main
 from cse1.errors import ParameterError
-from cse1.gnc import GNCParams, compare_generators
-from cse1.report import kpi_table, plot_control, plot_observer, plot_paths, write_report
+from cse1.systems.gnc import GNCParams, compare_generators
+from cse1.systems.report import kpi_table, plot_control, plot_observer, plot_paths, write_report
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -29,7 +29,7 @@ def test_write_report_files_and_their_content(tmp_path):
     assert set(files) == {"ne", "observer", "control", "kpis_md", "kpis_json", "video", "still"}
     for kind in ("ne", "observer", "control", "still"):
         assert files[kind].read_bytes()[:8] == PNG
-    from cse1.render import frame_times, video_frame_count
+    from cse1.viz.render import frame_times, video_frame_count
 
     assert video_frame_count(files["video"]) == len(frame_times(0.0, 30.0, 2, 10)) == 7
     data = json.loads(files["kpis_json"].read_text())
@@ -61,7 +61,7 @@ def test_kpi_table_rows_are_the_measured_values():
 
 
 def test_figures_show_the_logged_signals():
-    from cse1.plots import plt
+    from cse1.viz.plots import plt
 
     logs = _short()
     lg = logs["pragmatic"]
@@ -114,7 +114,7 @@ def test_cli_run_gnc_with_a_current(tmp_path, capsys):
                  "--T-max", "3", "--no-progress", "--json", str(js), "--video", str(gif), "--fps", "2",
                  "--speed", "1.5", "--width", "160", "--height", "120"]) == 0
     assert json.loads(js.read_text())["runs"]["pragmatic"]["time"] == pytest.approx(3.0)
-    from cse1.render import video_frame_count
+    from cse1.viz.render import video_frame_count
 
     assert video_frame_count(gif) == 5  # t = 0, 0.75, ..., 3 s
     from cse1.cli import _parse_current

@@ -1,8 +1,8 @@
-"""Tests of cse1.scenarios: the Scenario type, the scenario files and the built-ins.
+"""Tests of cse1.systems.scenarios: the Scenario type, the scenario files and the built-ins.
 
 Truth for the built-ins is the thesis (Fleischer 2020): Table 6.4.1 for the OS and the
 workspace, 6.4.2 for the target ships and safe distances, 6.4.3 for the random TS; the TS are
-compared with ``cse1.world.thesis_target_ship`` field by field (exact float equality: the files
+compared with ``cse1.guidance.world.thesis_target_ship`` field by field (exact float equality: the files
 spell "3/4 pi", "0.9 U", which must give the same numbers).
 """
 
@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cse1 import scenarios as sc
+from cse1.systems import scenarios as sc
 from cse1.errors import InputError, ScenarioError
-from cse1.scenarios import RULES, Scenario, available, dump, dumps, load, loads, parse_angle
-from cse1.suites import SUITES
-from cse1.vessel import LENGTH
-from cse1.world import TS_RADIUS, TargetShipSpec, World, thesis_target_ship
+from cse1.systems.scenarios import RULES, Scenario, available, dump, dumps, load, loads, parse_angle
+from cse1.systems.suites import SUITES
+from cse1.physics.vessel import LENGTH
+from cse1.guidance.world import TS_RADIUS, TargetShipSpec, World, thesis_target_ship
 
 L = LENGTH
 ENCOUNTERS = {  # built-in name: (thesis TS, motion, safe distance [m])
@@ -68,7 +68,7 @@ def test_encounter_builtins_are_the_thesis_values(name):
 
 
 def test_thesis_numbers_spelled_out():
-    # The numbers of 6.4.2 written here once more, independently of cse1.world.
+    # The numbers of 6.4.2 written here once more, independently of cse1.guidance.world.
     U = 0.2
     truth = {
         "head_on": (38, 9, 3 * math.pi / 4, 0.9 * U),
@@ -127,7 +127,7 @@ def test_gnc_crossing_is_give_way_with_static_obstacles_off_the_ts_track():
 @pytest.mark.parametrize("name", [n for n in THESIS_FILES if n != "evaluation"])
 def test_expected_rule_is_what_colregs_classifies_on_first_detection(name):
     # Both ships on straight lines, the OS on the direct course start -> goal at U (dt = 0.1 s).
-    from cse1.colregs import classify
+    from cse1.guidance.colregs import classify
 
     s = load(name)
     course = math.atan2(s.goal[1] - s.start[1], s.goal[0] - s.start[0])
@@ -540,4 +540,4 @@ def test_world_kwargs_and_run_hook():
     w = load("give_way").world(track_interval=1.0)
     w.step(5.0)
     assert len(w.tracks()[0]) == 6
-    assert callable(sc.run) and "cse1.runner.run" in sc.run.__doc__
+    assert callable(sc.run) and "cse1.systems.runner.run" in sc.run.__doc__

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import cse1
-from cse1 import reference
+from cse1.physics import reference
 from cse1.errors import (
     Cse1Error,
     ModelError,
@@ -20,7 +20,7 @@ from cse1.errors import (
     ShapeError,
     SimulationDivergedError,
 )
-from cse1.vessel import VesselParams
+from cse1.physics.vessel import VesselParams
 
 TAU_A = (1.0, 0.3, 0.2)
 TAU_B = (0.5, -0.4, -0.1)
@@ -54,7 +54,7 @@ def test_interleaved_simulators_do_not_disturb_each_other():
 
 def test_without_water_forces_still_act():
     """hydrodynamics=False: a rigid body in vacuum, pushed by tau and by the thrusters."""
-    from cse1.vessel import rigid_body_mass_matrix
+    from cse1.physics.vessel import rigid_body_mass_matrix
 
     p = VesselParams()
     bare = cse1.Simulator(hydrodynamics=False)
@@ -119,8 +119,8 @@ def test_raw_mujoco_stepping_inside_the_context_manager():
 def test_external_wrenches_get_the_added_mass_too():
     """qfrc_applied (joint space) and xfrc_applied (world wrench at the CG) on the hull move
     the boat exactly as the same force given as body-frame tau."""
-    from cse1.frames import ned_to_mujoco
-    from cse1.vessel import rotation
+    from cse1.physics.frames import ned_to_mujoco
+    from cse1.physics.vessel import rotation
 
     psi = 0.6
     tau_b = np.array([0.8, -0.3, 0.0])  # a pure force at the CG: N = x_g * Y about CO
@@ -137,7 +137,7 @@ def test_external_wrenches_get_the_added_mass_too():
     c.reset(eta=(0, 0, psi), nu=(0.2, 0.05, 0.1))
     hull = mujoco.mj_name2id(c.model, mujoco.mjtObj.mjOBJ_BODY, "hull")
     c.data.xfrc_applied[hull, :3] = ned_to_mujoco(rotation(psi) @ tau_b)
-    expected = cse1.vessel.acceleration((0.2, 0.05, 0.1), tau_co, p)
+    expected = cse1.physics.vessel.acceleration((0.2, 0.05, 0.1), tau_co, p)
     for sim in (a, b, c):
         nu_dot = nu_dot_tau if sim is a else sim.acceleration()
         np.testing.assert_allclose(nu_dot, expected, rtol=1e-10, atol=1e-13)

@@ -1,4 +1,4 @@
-"""Tests of cse1.suites: Imazu's 22 cases, the congested cases, the suites and their files.
+"""Tests of cse1.systems.suites: Imazu's 22 cases, the congested cases, the suites and their files.
 
 Truth for the Imazu cases is Sawada, Sato & Majima (2021), Appendix 1, Table 4, restated below
 as relative bearing / range / relative course / speed (the research note's table), and the
@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cse1 import scenarios as sc
-from cse1 import suites
+from cse1.systems import scenarios as sc
+from cse1.systems import suites
 from cse1.errors import ParameterError, ScenarioError
-from cse1.scenarios import Scenario, available, load
-from cse1.vessel import LENGTH
-from cse1.world import TS_RADIUS
+from cse1.systems.scenarios import Scenario, available, load
+from cse1.physics.vessel import LENGTH
+from cse1.guidance.world import TS_RADIUS
 
 DATA = Path(sc.__file__).parent / "scenario_files"
 CASES = range(1, 23)

@@ -1,4 +1,4 @@
-"""Monte Carlo sweeps (cse1.sweep): the encounter distribution, specs, the local pool and Dask,
+"""Monte Carlo sweeps (cse1.systems.sweep): the encounter distribution, specs, the local pool and Dask,
 resuming, faults, the report, replaying a failure, and ``cse1 sweep``.
 
 Simulated runs are kinematic and few (each takes a couple of seconds); the whole file runs in
@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 from cse1 import cli
-from cse1.compliance import TYPES, evaluate_run
+from cse1.systems.compliance import TYPES, evaluate_run
 from cse1.errors import ParameterError, ScenarioError
-from cse1.runner import run
-from cse1.scenarios import load
-from cse1.sweep import (
+from cse1.systems.runner import run
+from cse1.systems.scenarios import load
+from cse1.systems.sweep import (
     FAULT_ENV,
     ROUTE_COURSE,
     ROUTE_LENGTH,
@@ -35,7 +35,7 @@ from cse1.sweep import (
     sweep,
     wilson_interval,
 )
-from cse1.vessel import LENGTH
+from cse1.physics.vessel import LENGTH
 
 pytestmark = pytest.mark.xdist_group("test_sweep")  # the module fixtures' sweeps run once
 
@@ -219,7 +219,7 @@ def test_failing_run_is_dumped_and_replays_the_same_outcome(small):
 def test_rerun_resumes_without_repeating_a_run(small, caplog):
     with (small.out / "records.jsonl").open("a") as f:
         f.write('{"key": "r0000')  # a record torn by an interrupted write is cut off
-    with caplog.at_level(logging.INFO, logger="cse1.sweep"):
+    with caplog.at_level(logging.INFO, logger="cse1.systems.sweep"):
         again = sweep(SMALL, small.out, workers=2, progress=False)
     assert again.ran == 0 and again.skipped == 4
     assert len((small.out / "records.jsonl").read_text().splitlines()) == 4

@@ -1,4 +1,4 @@
-"""Tests of cse1.world: target ships, their motion, detection, collision, overlays."""
+"""Tests of cse1.guidance.world: target ships, their motion, detection, collision, overlays."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from cse1.errors import InputError, NonFiniteError, ParameterError, ShapeError
-from cse1.overlays import Overlays, TargetShip
-from cse1.world import TargetShipSpec, World, thesis_target_ship
+from cse1.guidance.overlays import Overlays, TargetShip
+from cse1.guidance.world import TargetShipSpec, World, thesis_target_ship
 
 DEG = math.pi / 180
 
