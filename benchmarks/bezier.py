@@ -27,8 +27,9 @@ import time
 
 import numpy as np
 
-from cse1.guidance import hybrid_astar; from cse1.systems import scenarios
+from cse1.guidance import hybrid_astar
 from cse1.guidance.bezier import BezierParams, BezierPath, CurvatureInfeasibleError
+from cse1.systems import scenarios
 
 
 def evaluation_waypoints() -> np.ndarray:
@@ -190,7 +191,8 @@ def closed_loop(W: np.ndarray, u_ref: float = 0.2, dt: float = 0.01) -> dict:
     the path's start pose, until s reaches the end. Skipped if the controller is not available.
     """
     try:
-        from cse1.control.backstepping import DesignModel, ManeuveringController
+        from cse1.control.backstepping import ManeuveringController
+        from cse1.physics.design_model import DesignModel
     except ImportError:  # pragma: no cover - the controller is another block
         return {}
     model = DesignModel.from_vessel()

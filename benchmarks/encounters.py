@@ -185,8 +185,8 @@ def draw_encounter(seed: int, index: int, template: dict | None = None) -> dict:
 
 def scenario_for(seed: int, index: int, params: dict | None = None):
     """The :class:`cse1.systems.scenarios.Scenario` of encounter ``index`` under ``--seed seed``."""
-    from cse1.systems.scenarios import load
     from cse1.guidance.world import TargetShipSpec
+    from cse1.systems.scenarios import load
 
     p = draw_encounter(seed, index) if params is None else params
     ts = TargetShipSpec(p["x"], p["y"], p["psi"], p["speed"], motion=p["motion"], walk_step=WALK_STEP,

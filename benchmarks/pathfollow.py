@@ -22,9 +22,10 @@ import time
 
 import numpy as np
 
-from cse1.guidance import hybrid_astar; from cse1.systems import scenarios
 from cse1.control.allocation import Allocator
+from cse1.guidance import hybrid_astar
 from cse1.guidance.bezier import BezierPath
+from cse1.systems import scenarios
 from cse1.systems.pathfollow import PathFollowParams, follow_path
 
 
@@ -56,7 +57,8 @@ def main(argv=None) -> int:
 
     log = follow_path(wps, start[2], occupancy=occ, cell=cell, params=PathFollowParams())
     # controller + allocation at logged states (the controller's own timing inside the loop too)
-    from cse1.control.backstepping import BacksteppingGains, DesignModel, backstepping_law
+    from cse1.control.backstepping import BacksteppingGains, backstepping_law
+    from cse1.physics.design_model import DesignModel
 
     model, gains = DesignModel.from_vessel(), BacksteppingGains()
     alloc = Allocator()

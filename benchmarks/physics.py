@@ -27,7 +27,14 @@ import numpy as np
 
 import cse1
 from cse1.physics.current import Current
-from cse1.physics.vessel import added_mass_matrix, coriolis_added_mass, coriolis_matrix, damping_matrix, mass_matrix, rotation
+from cse1.physics.vessel import (
+    added_mass_matrix,
+    coriolis_added_mass,
+    coriolis_matrix,
+    damping_matrix,
+    mass_matrix,
+    rotation,
+)
 
 
 def _rate(fn, n: int, repeats: int = 5) -> float:

@@ -29,7 +29,8 @@ import numpy as np
 from scipy import ndimage
 
 from cse1.guidance.grid_astar import grid_astar
-from cse1.guidance.hybrid_astar import COMBINATIONS, plan
+from cse1.guidance.hybrid_astar import plan
+from cse1.systems.evaluation import COMBINATIONS
 
 CELL = (3.0, 3.0)
 

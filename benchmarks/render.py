@@ -22,8 +22,8 @@ import time
 
 import numpy as np
 
-from cse1.viz import _gl
 from cse1.guidance.overlays import Overlays, TargetShip
+from cse1.viz import _gl
 from cse1.viz.render import Renderer
 
 

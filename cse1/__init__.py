@@ -8,12 +8,12 @@ Subpackages load on first use. Frames: x North, y East, psi from North towards E
 forward, y starboard; SI units, radians.
 """
 
-from cse1.viz import _gl  # noqa: F401  (must come first: chooses MUJOCO_GL before mujoco is imported)
 from cse1 import errors
 from cse1._lazy import attach
 from cse1.physics.sim import SimResult, Simulator
 from cse1.physics.thrusters import ThrusterLayout, ThrusterLimits
 from cse1.physics.vessel import VesselParams
+from cse1.viz import _gl  # noqa: F401  (must come first: chooses MUJOCO_GL before mujoco is imported)
 
 __version__ = "0.1.0"
 

@@ -14,7 +14,8 @@ import numpy as np
 
 from cse1.errors import NonFiniteError, NonFiniteParameterError, ParameterError, ShapeError
 
-__all__ = ["real", "positive", "non_negative", "matrix3", "json_safe"]
+__all__ = ["real", "positive", "non_negative", "integer", "matrix3", "vector", "cell_size", "occupancy_grid",
+           "as_points", "json_safe"]
 
 
 def real(value: Any, name: str, unit: str = "-") -> float:
@@ -56,6 +57,73 @@ def matrix3(value: Any, name: str) -> np.ndarray:
     if not np.all(np.isfinite(a)):
         raise NonFiniteError(f"{name} must be finite, got {a.tolist()!r}")
     return a
+
+
+def integer(value: Any, name: str, minimum: int) -> int:
+    """``value`` as an int >= ``minimum``; bools and floats are rejected."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ParameterError(f"{name} must be an integer, got {value!r}")
+    if int(value) < minimum:
+        raise ParameterError(f"{name} must be at least {minimum}, got {value!r}")
+    return int(value)
+
+
+def cell_size(cell: Any) -> tuple[float, float]:
+    """``cell`` as a pair (dX, dY) of positive floats [m] (a grid's cell size)."""
+    try:
+        a, b = cell
+    except (TypeError, ValueError):
+        raise ShapeError(f"cell must be a pair (dX, dY) [m], got {cell!r}") from None
+    return positive(a, "cell[0] (dX)", "m"), positive(b, "cell[1] (dY)", "m")
+
+
+def occupancy_grid(occupancy: Any) -> np.ndarray:
+    """``occupancy`` as a non-empty 2-D bool grid (0/1 accepted); ``grid[i, j]`` is the cell
+    centred at ((i + 1/2) dX, (j + 1/2) dY)."""
+    occ = np.asarray(occupancy)
+    if occ.ndim != 2 or occ.shape[0] < 1 or occ.shape[1] < 1:
+        raise ShapeError(f"occupancy must be a non-empty 2-D (nx, ny) grid, got shape {occ.shape}")
+    if occ.dtype != bool:
+        if occ.dtype.kind not in "biuf" or not np.all(np.isin(occ, (0, 1))):
+            raise ParameterError("occupancy must be a boolean grid (or 0/1), got other values")
+        occ = occ.astype(bool)
+    return occ
+
+
+def vector(value: Any, n: int, name: str, what: str) -> tuple[float, ...]:
+    """``value`` as a tuple of ``n`` finite floats; ``what`` describes it in the error."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ShapeError(f"{name} must be {what}, got {value!r}") from None
+    if arr.shape != (n,):
+        raise ShapeError(f"{name} must be {what}, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise NonFiniteError(f"{name} must be finite, got {arr.tolist()}")
+    return tuple(float(v) for v in arr)
+
+
+def as_points(value, name: str, allow_empty: bool = False) -> np.ndarray:
+    """``value`` as a finite (n, 2) float array of North-East points (a read-only copy).
+
+    Raises ShapeError / NonFiniteError naming ``name``; ``allow_empty`` accepts no points.
+    """
+    try:
+        arr = np.array(value, dtype=float)  # a copy: later changes by the caller do not leak in
+    except (TypeError, ValueError):
+        raise ShapeError(f"{name} must be (n, 2) North-East points [m], got {value!r}") from None
+    if allow_empty and arr.size == 0:
+        arr = arr.reshape(0, 2)
+    if arr.ndim == 1 and arr.size == 2:
+        arr = arr.reshape(1, 2)
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise ShapeError(f"{name} must be (n, 2) North-East points [m], got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise NonFiniteError(f"{name} must be finite, found NaN or inf")
+    if arr.shape[0] == 0 and not allow_empty:
+        raise ShapeError(f"{name} must hold at least one point")
+    arr.setflags(write=False)
+    return arr
 
 
 def json_safe(obj: Any) -> Any:

@@ -363,8 +363,8 @@ def _print_report(report) -> None:
 
 
 def _cmd_grade(args: argparse.Namespace) -> int:
-    from cse1.errors import Cse1Error
     from cse1.course.grading import grade_notebook
+    from cse1.errors import Cse1Error
 
     parser = args.parser
     if args.timeout is not None and not args.timeout > 0:
@@ -397,8 +397,8 @@ def _grade_folder(args: argparse.Namespace) -> int:
     import csv
     import io
 
-    from cse1.errors import Cse1Error, InputError
     from cse1.course.grading import grade_notebook
+    from cse1.errors import Cse1Error, InputError
 
     folder = Path(args.folder)
     if not folder.is_dir():

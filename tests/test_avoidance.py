@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from cse1.guidance.avoidance import Duty, ManoeuvreParams, choose_manoeuvre, holds, predict
 from cse1.errors import ParameterError
+from cse1.guidance.avoidance import Duty, ManoeuvreParams, choose_manoeuvre, holds, predict
 from cse1.physics.vessel import LENGTH
 
 U = 0.2

@@ -8,6 +8,7 @@ from math import comb
 import numpy as np
 import pytest
 
+from cse1.errors import InputError, NonFiniteError, ParameterError, ShapeError
 from cse1.guidance import bezier
 from cse1.guidance.bezier import (
     BezierParams,
@@ -22,7 +23,6 @@ from cse1.guidance.bezier import (
     heading_derivatives,
     in_corridor,
 )
-from cse1.errors import InputError, NonFiniteError, ParameterError, ShapeError
 
 RNG_SEED = 20200610
 
@@ -39,7 +39,8 @@ def zigzag(n: int = 9, leg: float = 4.0, angle: float = math.radians(35)) -> np.
 @pytest.fixture(scope="module")
 def evaluation_wps() -> np.ndarray:
     """Straight-line hybrid A* WPs on the evaluation map (3 m grid), as in Fig. 6.5.3."""
-    from cse1.guidance import hybrid_astar; from cse1.systems import scenarios
+    from cse1.guidance import hybrid_astar
+    from cse1.systems import scenarios
 
     occ, cell, start, goal = scenarios.evaluation_map()
     res = hybrid_astar.plan(occ, cell, start, goal, primitives="straight")

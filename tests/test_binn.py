@@ -16,6 +16,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
+from cse1.errors import Cse1Error, InputError, ParameterError, ShapeError
 from cse1.guidance import binn
 from cse1.guidance.binn import (
     BINN,
@@ -28,7 +29,6 @@ from cse1.guidance.binn import (
     shunting_rhs,
     weight_kernel,
 )
-from cse1.errors import Cse1Error, InputError, ParameterError, ShapeError
 
 # --------------------------------------------------------------------------------------------
 # independent helpers

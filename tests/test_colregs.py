@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from cse1.guidance.colregs import ColregsParams, Encounter, EncounterTracker, beam_offsets, classify, geometry
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
+from cse1.guidance.colregs import ColregsParams, Encounter, EncounterTracker, beam_offsets, classify, geometry
 
 E = Encounter
 D = math.radians

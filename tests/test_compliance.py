@@ -15,6 +15,8 @@ import re
 import numpy as np
 import pytest
 
+from cse1.errors import NonFiniteError, ParameterError, ShapeError
+from cse1.physics.vessel import LENGTH
 from cse1.systems.compliance import (
     RULES,
     ComplianceParams,
@@ -24,8 +26,6 @@ from cse1.systems.compliance import (
     evaluate,
     evaluate_run,
 )
-from cse1.errors import NonFiniteError, ParameterError, ShapeError
-from cse1.physics.vessel import LENGTH
 
 D = math.radians
 DT = 0.5       # [s] sample interval

@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 import cse1
+from cse1.errors import NonFiniteError, ParameterError
 from cse1.physics import reference
 from cse1.physics.current import Current
-from cse1.errors import NonFiniteError, ParameterError
 from cse1.physics.reference import PiecewiseConstant
 from cse1.physics.vessel import VesselParams, damping_matrix, mass_matrix, rigid_body_mass_matrix, rotation
 

@@ -10,7 +10,14 @@ import pytest
 
 import cse1
 from cse1.physics import frames
-from cse1.physics.thrusters import ACTUATOR_NAMES, ThrusterLayout, ThrusterLimits, extended_thrust_matrix, saturate, vsp_polar
+from cse1.physics.thrusters import (
+    ACTUATOR_NAMES,
+    ThrusterLayout,
+    ThrusterLimits,
+    extended_thrust_matrix,
+    saturate,
+    vsp_polar,
+)
 from cse1.physics.vessel import VesselParams, rotation
 
 # --------------------------------------------------------------------------------------------

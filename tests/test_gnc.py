@@ -19,10 +19,10 @@ import numpy as np
 import pytest
 
 from cse1.errors import ParameterError
-from cse1.physics.frames import wrap_angle
-from cse1.systems.gnc import GNCParams, compare_generators, deviation_kpis, run_gnc
 from cse1.navigation.observer import ObserverGains
+from cse1.physics.frames import wrap_angle
 from cse1.physics.vessel import LENGTH
+from cse1.systems.gnc import GNCParams, compare_generators, deviation_kpis, run_gnc
 
 L = LENGTH
 
@@ -171,7 +171,13 @@ def test_a_current_is_taken_up_by_the_bias_estimate():
     # - D(nu_r)nu_r + M_A nu_c_dot (in {b}), computed here from the logged true states with
     # cse1.physics.vessel's App. A matrices; b_hat is compared with the run without the current
     from cse1.physics.current import Current
-    from cse1.physics.vessel import VesselParams, added_mass_matrix, coriolis_added_mass, damping_matrix, rotation
+    from cse1.physics.vessel import (
+        VesselParams,
+        added_mass_matrix,
+        coriolis_added_mass,
+        damping_matrix,
+        rotation,
+    )
 
     cur = Current(speed=0.05, direction=math.pi)  # 5 cm/s flowing South
     log = run_gnc("evaluation", params=GNCParams(current=cur), T_max=150.0)

@@ -17,10 +17,10 @@ from pathlib import Path
 
 import pytest
 
-from cse1.course import grading
 from cse1.cli import main
-from cse1.errors import Cse1Error, ParameterError
+from cse1.course import grading
 from cse1.course.grading import GradeReport, check, grade_notebook, graded
+from cse1.errors import Cse1Error, ParameterError
 
 nbformat = pytest.importorskip("nbformat")
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook

@@ -25,8 +25,8 @@ from scipy import ndimage
 from scipy.sparse import lil_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from cse1.guidance import hybrid_astar as ha
 from cse1.errors import Cse1Error, InputError, NonFiniteError, ParameterError, ShapeError
+from cse1.guidance import hybrid_astar as ha
 from cse1.guidance.grid_astar import grid_astar
 from cse1.guidance.hybrid_astar import (
     R_MIN,
@@ -37,6 +37,7 @@ from cse1.guidance.hybrid_astar import (
     thesis_segment_cells,
     turn_lower_bound,
 )
+from cse1.systems import evaluation as ev
 from cse1.systems.scenarios import evaluation_map
 
 CELL = (3.0, 3.0)
@@ -594,10 +595,10 @@ def test_thesis_relations_on_random_maps_hold_as_majority_and_mean():
 
 
 def test_kpi_table_has_the_four_combinations():
-    res = ha.evaluation_kpis(activity=synthetic_activity(*evaluation_map()[::3]), repeats=1)
-    assert list(res) == list(ha.COMBINATIONS)
+    res = ev.evaluation_kpis(activity=synthetic_activity(*evaluation_map()[::3]), repeats=1)
+    assert list(res) == list(ev.COMBINATIONS)
     assert all(r is not None and r.found for r in res.values())
-    table = ha.format_kpi_table(res)
+    table = ev.format_kpi_table(res)
     for word in ("Path length", "Computation time", "Accumulated turns", "Nodes expanded", "kinematic / neural"):
         assert word in table
     k = res["straight", "euclidean"].kpis()
@@ -620,7 +621,7 @@ def test_search_tree_plot_is_north_up_with_tree_and_path():
     res = plan(occ, cell, start, goal, "kinematic")
     fig, ax = plt.subplots()
     try:
-        artists = ha.plot_search_tree(ax, res, occ, cell)
+        artists = ev.plot_search_tree(ax, res, occ, cell)
         assert ax.get_xlabel() == "East y [m]" and ax.get_ylabel() == "North x [m]"
         tree = [a for a in artists if a.get_gid() == "search_tree"]
         assert len(tree) == 1 and len(tree[0].get_segments()) == res.search_tree.shape[0]
@@ -633,7 +634,7 @@ def test_search_tree_plot_is_north_up_with_tree_and_path():
     bad = plan(occ, cell, start, goal, "straight", collision="thesis")
     fig, ax = plt.subplots()
     try:
-        assert [a for a in ha.plot_search_tree(ax, bad, occ, cell) if a.get_gid() == "collision"]
+        assert [a for a in ev.plot_search_tree(ax, bad, occ, cell) if a.get_gid() == "collision"]
     finally:
         plt.close(fig)
 
@@ -641,8 +642,8 @@ def test_search_tree_plot_is_north_up_with_tree_and_path():
 def test_evaluation_figures():
     import matplotlib.pyplot as plt
 
-    res = ha.evaluation_kpis(activity=synthetic_activity(*evaluation_map()[::3]), repeats=1)
-    f1, f2 = ha.plot_evaluation(res)
+    res = ev.evaluation_kpis(activity=synthetic_activity(*evaluation_map()[::3]), repeats=1)
+    f1, f2 = ev.plot_evaluation(res)
     try:
         assert len(f1.axes) == 3 and len(f2.axes) == 2
     finally:

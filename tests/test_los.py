@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from cse1.errors import InputError, NonFiniteError, NonFiniteParameterError, ParameterError, ShapeError
-from cse1.physics.kinematic import KinematicParams, KinematicVessel
 from cse1.guidance.los import (
     MIN_SEGMENT_LENGTH,
     LOSCommand,
@@ -21,6 +20,7 @@ from cse1.guidance.los import (
     path_tangential_angle,
     turning_speed,
 )
+from cse1.physics.kinematic import KinematicParams, KinematicVessel
 
 PI = math.pi
 

@@ -22,9 +22,9 @@ import numpy as np
 import pytest
 
 import cse1
-from cse1.physics import manoeuvres as mv
 from cse1.cli import main
 from cse1.errors import ParameterError, ShapeError
+from cse1.physics import manoeuvres as mv
 from cse1.viz.plots import HULL_BEAM, HULL_LENGTH, hull_polygon, plot_manoeuvres, plot_track
 
 # a brisk trial on the physics: 1 N forward (0.58 m/s), 0.5 N m turning moment

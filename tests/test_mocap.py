@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 import cse1
-from cse1.viz import _gl
 from cse1.errors import ModelError, NonFiniteError, ParameterError, ShapeError
-from cse1.physics.frames import heading_to_mujoco_quat
 from cse1.guidance.overlays import Overlays, TargetShip
+from cse1.physics.frames import heading_to_mujoco_quat
 from cse1.physics.sim import TS_PARK, load_model, target_ship_bodies
+from cse1.viz import _gl
 
 needs_gl = pytest.mark.skipif(
     _gl.headless() and not _gl.osmesa_available() and _gl.backend() != "egl",

@@ -14,10 +14,16 @@ import numpy as np
 import pytest
 
 from cse1.control.autopilot import HeadingSpeedAutopilot
-from cse1.control.backstepping import DesignModel
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
+from cse1.navigation.observer import (
+    GNSSCompass,
+    ObserverGains,
+    PassiveObserver,
+    gain_conditions,
+    observer_model,
+)
+from cse1.physics.design_model import DesignModel
 from cse1.physics.frames import wrap_angle
-from cse1.navigation.observer import GNSSCompass, ObserverGains, PassiveObserver, gain_conditions, observer_model
 from cse1.physics.sim import Simulator
 
 B_THESIS = np.array([0.3, 0.1, 0.02])  # 6.5.1 [N, N, N m] in {n}

@@ -16,8 +16,8 @@ import math
 import numpy as np
 import pytest
 
-from cse1.guidance.bezier import BezierPath
 from cse1.errors import ParameterError
+from cse1.guidance.bezier import BezierPath
 from cse1.guidance.hybrid_astar import plan
 from cse1.systems.pathfollow import PathFollowParams, follow_path, speed_scale
 from cse1.systems.scenarios import evaluation_map

@@ -24,13 +24,13 @@ import numpy as np
 import pytest
 
 import cse1.guidance.planner as planner_mod
-from cse1.guidance.colregs import ColregsParams, Encounter, RegionParams, classify, geometry
 from cse1.errors import Cse1Error, InputError, NonFiniteError, ParameterError, ShapeError
-from cse1.physics.kinematic import KinematicVessel
+from cse1.guidance.colregs import ColregsParams, Encounter, RegionParams, classify, geometry
 from cse1.guidance.los import LOSGuidance, LOSParams
 from cse1.guidance.overlays import TargetShip
 from cse1.guidance.planner import HEADING_MODES, MODES, PlannerOutput, PlannerParams, RecedingHorizonPlanner
 from cse1.guidance.world import World, thesis_target_ship
+from cse1.physics.kinematic import KinematicVessel
 
 E = Encounter
 CELL = (3.0, 3.0)

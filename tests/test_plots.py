@@ -10,14 +10,14 @@ from __future__ import annotations
 import math
 
 import matplotlib
+import matplotlib.pyplot as plt  # noqa: E402  (cse1.viz.plots picks Agg when headless)
 import numpy as np
 import pytest
 
-import matplotlib.pyplot as plt  # noqa: E402  (cse1.viz.plots picks Agg when headless)
-
-from cse1.viz import style
 from cse1.errors import Cse1Error, NonFiniteError, ParameterError, ShapeError
 from cse1.guidance.overlays import Overlays, TargetShip
+from cse1.physics.sim import SimResult
+from cse1.viz import style
 from cse1.viz.plots import (
     HULL_BEAM,
     HULL_LENGTH,
@@ -27,7 +27,6 @@ from cse1.viz.plots import (
     plot_scenario_snapshots,
     plot_time_series,
 )
-from cse1.physics.sim import SimResult
 
 
 @pytest.fixture(autouse=True)

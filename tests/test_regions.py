@@ -14,6 +14,7 @@ import math
 import numpy as np
 import pytest
 
+from cse1.errors import Cse1Error, NonFiniteError, ParameterError, ShapeError
 from cse1.guidance.colregs import (
     AvoidanceRegion,
     ColregsParams,
@@ -27,7 +28,6 @@ from cse1.guidance.colregs import (
     point_cells,
     rectangle_cells,
 )
-from cse1.errors import Cse1Error, NonFiniteError, ParameterError, ShapeError
 
 E = Encounter
 L = 1.105  # CSEI length [m] (Table 6.2.1a)

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import cse1
-from cse1.viz import _gl, style
 from cse1.errors import ParameterError, ShapeError
 from cse1.guidance.overlays import Overlays, TargetShip
+from cse1.viz import _gl, style
 
 render = pytest.importorskip("cse1.viz.render")
 

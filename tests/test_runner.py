@@ -24,12 +24,12 @@ import numpy as np
 import pytest
 
 from cse1 import cli
-from cse1.guidance.colregs import RegionParams
 from cse1.errors import ParameterError, ScenarioError
-from cse1.physics.frames import wrap_angle
+from cse1.guidance.colregs import RegionParams
 from cse1.guidance.planner import PlannerParams
-from cse1.systems.runner import run
+from cse1.physics.frames import wrap_angle
 from cse1.systems.compliance import evaluate_run
+from cse1.systems.runner import run
 from cse1.systems.scenarios import load
 
 THESIS = ("head_on", "give_way", "overtaking_port", "overtaking_starboard", "stand_on")

@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cse1.systems import scenarios as sc
 from cse1.errors import InputError, ScenarioError
+from cse1.guidance.world import TS_RADIUS, TargetShipSpec, World, thesis_target_ship
+from cse1.physics.vessel import LENGTH
+from cse1.systems import scenarios as sc
 from cse1.systems.scenarios import RULES, Scenario, available, dump, dumps, load, loads, parse_angle
 from cse1.systems.suites import SUITES
-from cse1.physics.vessel import LENGTH
-from cse1.guidance.world import TS_RADIUS, TargetShipSpec, World, thesis_target_ship
 
 L = LENGTH
 ENCOUNTERS = {  # built-in name: (thesis TS, motion, safe distance [m])
@@ -536,8 +536,7 @@ def test_world_random_walk_is_reproducible_and_seeded():
     assert not np.allclose(pa, straight, atol=1e-6)
 
 
-def test_world_kwargs_and_run_hook():
+def test_world_kwargs():
     w = load("give_way").world(track_interval=1.0)
     w.step(5.0)
     assert len(w.tracks()[0]) == 6
-    assert callable(sc.run) and "cse1.systems.runner.run" in sc.run.__doc__

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 import cse1
-from cse1.physics import reference
 from cse1.errors import (
     Cse1Error,
     ModelError,
@@ -20,6 +19,7 @@ from cse1.errors import (
     ShapeError,
     SimulationDivergedError,
 )
+from cse1.physics import reference
 from cse1.physics.vessel import VesselParams
 
 TAU_A = (1.0, 0.3, 0.2)

@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cse1.errors import ParameterError, ScenarioError
+from cse1.guidance.world import TS_RADIUS
+from cse1.physics.vessel import LENGTH
 from cse1.systems import scenarios as sc
 from cse1.systems import suites
-from cse1.errors import ParameterError, ScenarioError
 from cse1.systems.scenarios import Scenario, available, load
-from cse1.physics.vessel import LENGTH
-from cse1.guidance.world import TS_RADIUS
 
 DATA = Path(sc.__file__).parent / "scenario_files"
 CASES = range(1, 23)

@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 
 from cse1 import cli
-from cse1.systems.compliance import TYPES, evaluate_run
 from cse1.errors import ParameterError, ScenarioError
+from cse1.physics.vessel import LENGTH
+from cse1.systems.compliance import TYPES, evaluate_run
 from cse1.systems.runner import run
 from cse1.systems.scenarios import load
 from cse1.systems.sweep import (
@@ -35,7 +36,6 @@ from cse1.systems.sweep import (
     sweep,
     wilson_interval,
 )
-from cse1.physics.vessel import LENGTH
 
 pytestmark = pytest.mark.xdist_group("test_sweep")  # the module fixtures' sweeps run once
 

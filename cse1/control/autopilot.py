@@ -24,9 +24,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cse1.checks import as_points
 from cse1.errors import ParameterError
 from cse1.physics.frames import wrap_angle
-from cse1.guidance.overlays import as_points
 from cse1.physics.sim import SimResult, Simulator
 
 __all__ = ["AutopilotGains", "HeadingSpeedAutopilot", "follow_waypoints", "WaypointRun", "wrap_angle"]

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cse1 import checks
 from cse1.errors import InputError
-from cse1.guidance.hybrid_astar import _cell, _occupancy, _vector
 
 __all__ = ["GridAStarResult", "grid_astar"]
 
@@ -81,11 +81,11 @@ def grid_astar(occupancy, cell, start, goal) -> GridAStarResult:
         Start or goal outside the map or in an obstructed cell.
     """
     t0 = time.perf_counter()
-    occ = _occupancy(occupancy)
-    dX, dY = _cell(cell)
+    occ = checks.occupancy_grid(occupancy)
+    dX, dY = checks.cell_size(cell)
     s = np.asarray(start, dtype=float).ravel()
-    sx, sy = _vector(s[:2] if s.size in (2, 3) else s, 2, "start", "a position (x North m, y East m)")
-    gx, gy = _vector(goal, 2, "goal", "a point (x North m, y East m)")
+    sx, sy = checks.vector(s[:2] if s.size in (2, 3) else s, 2, "start", "a position (x North m, y East m)")
+    gx, gy = checks.vector(goal, 2, "goal", "a point (x North m, y East m)")
     nx, ny = occ.shape
     ends = []
     for name, (px, py) in (("start", (sx, sy)), ("goal", (gx, gy))):

@@ -61,10 +61,9 @@ Heuristics (both lower bounds of the cost the search minimises, i.e. admissible)
     that is not the cheapest one (hybrid A* is suboptimal anyway, 4.1.2).
 
 KPIs (4.2.6): path length, computation time (elapsed wall time of :func:`plan`), accumulated
-turns sum |d psi| along the final path, and nodes expanded. :func:`evaluation_kpis` tabulates
-them like Table 6.4.2 on the reproduction of the thesis' evaluation map
-(:func:`cse1.systems.scenarios.evaluation_map`), :func:`plot_search_tree` draws search trees like Figs.
-6.4.2/6.4.3. See ``docs/hybrid_astar.md``.
+turns sum |d psi| along the final path, and nodes expanded; :mod:`cse1.systems.evaluation`
+tabulates them like Table 6.4.2 and draws search trees like Figs. 6.4.2/6.4.3. See
+``docs/hybrid_astar.md``.
 
 Conventions: x North, y East, psi from North towards East [rad]; ``grid[i, j]`` is the cell
 centred at ((i + 1/2) dX, (j + 1/2) dY); SI units.
@@ -76,17 +75,13 @@ import heapq
 import math
 import time
 from dataclasses import dataclass, fields, replace
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from cse1 import checks
 from cse1.errors import InputError, NonFiniteError, ParameterError, ShapeError
-from cse1.physics.vessel import LENGTH
-
-if TYPE_CHECKING:
-    from matplotlib.axes import Axes
-    from matplotlib.figure import Figure
+from cse1.physics.vessel import LENGTH, R_MIN, TURN_RADIUS
 
 __all__ = [
     "HULL_LENGTH",
@@ -104,30 +99,11 @@ __all__ = [
     "neural_heuristic",
     "turn_lower_bound",
     "occupancy_from_activity",
-    "evaluation_kpis",
-    "format_kpi_table",
-    "plot_search_tree",
-    "plot_evaluation",
-    "THESIS_TABLE_6_4_2",
-    "COMBINATIONS",
-    "TREE_RGBA",
-    "CUT_RGBA",
 ]
 
 #: Length over all of CSEI [m] (Table 6.2.1a).
 HULL_LENGTH = LENGTH  # Table 6.2.1a (cse1.physics.vessel)
-#: Minimum turning radius of CSEI assumed by the thesis, R_min = 3/2 L [m] (6.5, Table 6.5.2 text).
-R_MIN = 1.5 * HULL_LENGTH
 _TWO_PI = 2.0 * math.pi
-
-#: Table 6.4.2 as printed: (primitives, heuristic) -> (path length m, time s, turns rad).
-THESIS_TABLE_6_4_2: dict[tuple[str, str], tuple[float, float, float]] = {
-    ("straight", "euclidean"): (81.50, 2.59e-5, 5.58),
-    ("straight", "neural"): (81.50, 3.55e-5, 5.58),
-    ("kinematic", "euclidean"): (61.62, 6.34e-5, 5.42),
-    ("kinematic", "neural"): (60.07, 3.29e-4, 5.35),
-}
-
 
 # --------------------------------------------------------------------------------------------
 # parameters
@@ -136,14 +112,6 @@ THESIS_TABLE_6_4_2: dict[tuple[str, str], tuple[float, float, float]] = {
 
 _number = checks.real
 _positive = checks.positive
-
-
-def _integer(value: Any, name: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ParameterError(f"{name} must be an integer, got {value!r}")
-    if int(value) < minimum:
-        raise ParameterError(f"{name} must be at least {minimum}, got {value!r}")
-    return int(value)
 
 
 @dataclass(frozen=True)
@@ -205,7 +173,7 @@ class HybridAStarParams:
     beta: float = math.pi / 6.0
     heading_bins: int = 24
     segment_length: float | None = None
-    turn_radius: float = R_MIN / 0.7
+    turn_radius: float = TURN_RADIUS
     goal_radius: float = 0.5
     turn_penalty: float = 4.0
     goal_shot: bool = True
@@ -218,7 +186,7 @@ class HybridAStarParams:
 
     def __post_init__(self) -> None:
         beta = _positive(self.beta, "beta", "rad")
-        bins = _integer(self.heading_bins, "heading_bins", 4)
+        bins = checks.integer(self.heading_bins, "heading_bins", 4)
         if beta >= math.pi / 2:
             raise ParameterError(f"beta must be below pi/2, got {self.beta!r} rad")
         step = _TWO_PI / bins
@@ -243,7 +211,7 @@ class HybridAStarParams:
                 raise ParameterError(f"{name} must be True or False, got {getattr(self, name)!r}")
         if self.collision not in ("exact", "thesis"):
             raise ParameterError(f"collision must be 'exact' or 'thesis', got {self.collision!r}")
-        object.__setattr__(self, "max_expansions", _integer(self.max_expansions, "max_expansions", 1))
+        object.__setattr__(self, "max_expansions", checks.integer(self.max_expansions, "max_expansions", 1))
         object.__setattr__(self, "exit_margin", _positive(self.exit_margin, "exit_margin", "m"))
         tol = _number(self.contact_tol, "contact_tol", "m")
         if tol < 0:
@@ -270,7 +238,7 @@ def _check_fields(changes: dict) -> None:
 
 def straight_segment_length(cell: tuple[float, float]) -> float:
     """Length of the straight-line primitives, d = sqrt(dX^2 + dY^2 + 1e-5) [m] (4.2.7)."""
-    dX, dY = _cell(cell)
+    dX, dY = checks.cell_size(cell)
     return math.sqrt(dX * dX + dY * dY + 1e-5)
 
 
@@ -400,7 +368,7 @@ def primitive_cells(x0: float, y0: float, psi0: float, kappa: float, length: flo
     therefore exact. This includes corner passages (all four cells at the corner) and a
     segment running along a grid line (the cells on both sides).
     """
-    dX, dY = _cell(cell)
+    dX, dY = checks.cell_size(cell)
     length = float(length)
     if not length >= 0.0:
         raise ParameterError(f"length must be >= 0, got {length!r} m")
@@ -442,7 +410,7 @@ def thesis_segment_cells(p_parent, p_child, cell: tuple[float, float]) -> set[tu
     set of (i, j)
         The child's cell and the cell of (x_m, y_m).
     """
-    dX, dY = _cell(cell)
+    dX, dY = checks.cell_size(cell)
     xp, yp = (float(v) for v in p_parent)
     xc, yc = (float(v) for v in p_child)
     dx, dy = xc - xp, yc - yp
@@ -490,8 +458,8 @@ def primitive_collides(occupancy, cell: tuple[float, float], x0: float, y0: floa
         True if any point of the primitive lies in a closed obstructed cell (within ``tol``) or
         outside the closed map [0, nx dX] x [0, ny dY] (by more than ``tol``).
     """
-    occ = _occupancy(occupancy)
-    return _Checker(occ, _cell(cell), tol).collides(x0, y0, psi0, kappa, length)
+    occ = checks.occupancy_grid(occupancy)
+    return _Checker(occ, checks.cell_size(cell), tol).collides(x0, y0, psi0, kappa, length)
 
 
 class _Checker:
@@ -583,7 +551,7 @@ def cell_exit_length(x0: float, y0: float, psi0: float, kappa: float, cell: tupl
         The exit arc length [m], ``math.inf`` if an arc never leaves the cell (a turn circle
         that fits inside it).
     """
-    dX, dY = _cell(cell)
+    dX, dY = checks.cell_size(cell)
     return _exit_length(x0, y0, psi0, kappa, dX, dY, 0.5 * _positive(margin, "margin", "m"))
 
 
@@ -711,37 +679,6 @@ def occupancy_from_activity(activity) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 # input checks
 # --------------------------------------------------------------------------------------------
-
-
-def _cell(cell: Any) -> tuple[float, float]:
-    try:
-        a, b = cell
-    except (TypeError, ValueError):
-        raise ShapeError(f"cell must be a pair (dX, dY) [m], got {cell!r}") from None
-    return _positive(a, "cell[0] (dX)", "m"), _positive(b, "cell[1] (dY)", "m")
-
-
-def _occupancy(occupancy: Any) -> np.ndarray:
-    occ = np.asarray(occupancy)
-    if occ.ndim != 2 or occ.shape[0] < 1 or occ.shape[1] < 1:
-        raise ShapeError(f"occupancy must be a non-empty 2-D (nx, ny) grid, got shape {occ.shape}")
-    if occ.dtype != bool:
-        if occ.dtype.kind not in "biuf" or not np.all(np.isin(occ, (0, 1))):
-            raise ParameterError("occupancy must be a boolean grid (or 0/1), got other values")
-        occ = occ.astype(bool)
-    return occ
-
-
-def _vector(value: Any, n: int, name: str, what: str) -> tuple[float, ...]:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ShapeError(f"{name} must be {what}, got {value!r}") from None
-    if arr.shape != (n,):
-        raise ShapeError(f"{name} must be {what}, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise NonFiniteError(f"{name} must be finite, got {arr.tolist()}")
-    return tuple(float(v) for v in arr)
 
 
 # --------------------------------------------------------------------------------------------
@@ -953,10 +890,10 @@ def plan(
         Start or goal outside the map, or touching an obstructed cell (closed cells).
     """
     t_start = time.perf_counter()
-    occ = _occupancy(occupancy)
-    dX, dY = _cell(cell)
-    x0, y0, psi0 = _vector(start, 3, "start", "a pose (x North m, y East m, psi rad)")
-    gx, gy = _vector(goal, 2, "goal", "a point (x North m, y East m)")
+    occ = checks.occupancy_grid(occupancy)
+    dX, dY = checks.cell_size(cell)
+    x0, y0, psi0 = checks.vector(start, 3, "start", "a pose (x North m, y East m, psi rad)")
+    gx, gy = checks.vector(goal, 2, "goal", "a point (x North m, y East m)")
     if primitives not in ("straight", "kinematic"):
         raise ParameterError(f"primitives must be 'straight' or 'kinematic', got {primitives!r}")
     if heuristic not in ("euclidean", "neural"):
@@ -1183,244 +1120,3 @@ def plan(
         heuristic=heuristic,
         params=params,
     )
-
-
-# --------------------------------------------------------------------------------------------
-# evaluation: Table 6.4.2 and Figs. 6.4.2/6.4.3
-# --------------------------------------------------------------------------------------------
-
-#: The four combinations of Table 6.4.2, in its column order.
-COMBINATIONS: tuple[tuple[str, str], ...] = (
-    ("straight", "euclidean"),
-    ("straight", "neural"),
-    ("kinematic", "euclidean"),
-    ("kinematic", "neural"),
-)
-
-
-def _binn_activity(occupancy: np.ndarray, cell, goal) -> np.ndarray | None:
-    """Steady state of cse1.guidance.binn's BINN (its default parameters) for the map, or None if absent."""
-    try:
-        from cse1.guidance.binn import BINN
-    except ImportError:
-        return None
-    dX, dY = cell
-    target = (int(goal[0] // dX), int(goal[1] // dY))
-    return np.asarray(BINN(occupancy.shape, cell=cell).steady_state(occupancy, target), dtype=float)
-
-
-def evaluation_kpis(
-    activity=None, params: HybridAStarParams | None = None, *, repeats: int = 5, **overrides: Any
-) -> dict[tuple[str, str], PlanResult | None]:
-    """KPIs of the four strategies on the reconstructed evaluation map, like Table 6.4.2.
-
-    Parameters
-    ----------
-    activity : (14, 14) array, optional
-        Neural activity of the map for the neural heuristic; None: the steady state of
-        :class:`cse1.guidance.binn.BINN` with its default parameters, if ``cse1.guidance.binn`` exists (else the
-        neural entries are None).
-    params : HybridAStarParams, optional
-    repeats : int
-        Each search is run this many times; the result with the shortest computation time is
-        kept (elapsed time, 4.2.6, is noisy at the scale of a millisecond).
-    **overrides
-        Fields of :class:`HybridAStarParams` to change.
-
-    Returns
-    -------
-    dict
-        (primitives, heuristic) -> PlanResult (or None for "neural" without a landscape), in
-        the column order of Table 6.4.2. :func:`format_kpi_table` prints it.
-    """
-    from cse1.systems.scenarios import evaluation_map
-
-    occ, cell, start, goal = evaluation_map()
-    repeats = _integer(repeats, "repeats", 1)
-    z = _binn_activity(occ, cell, goal) if activity is None else np.asarray(activity, dtype=float)
-    out: dict[tuple[str, str], PlanResult | None] = {}
-    for prim, heur in COMBINATIONS:
-        if heur == "neural" and z is None:
-            out[(prim, heur)] = None
-            continue
-        best_res = None
-        for _ in range(repeats):
-            res = plan(occ, cell, start, goal, prim, heur, activity=z if heur == "neural" else None,
-                       params=params, **overrides)
-            if best_res is None or res.computation_time < best_res.computation_time:
-                best_res = res
-        out[(prim, heur)] = best_res
-    return out
-
-
-def format_kpi_table(results: dict[tuple[str, str], PlanResult | None], *, thesis: bool = True) -> str:
-    """A Markdown table of the KPIs (4.2.6) like Table 6.4.2, with the printed values beside.
-
-    Parameters
-    ----------
-    results : dict
-        As returned by :func:`evaluation_kpis`.
-    thesis : bool
-        Add the values of Table 6.4.2 as printed (a different, unpublished map; for scale).
-    """
-    keys = [k for k in COMBINATIONS if k in results] + [k for k in results if k not in COMBINATIONS]
-    head = "| KPI | unit | " + " | ".join(f"{p} / {h}" for p, h in keys) + " |"
-    sep = "|---|---|" + "---|" * len(keys)
-    rows = [head, sep]
-
-    def cell_of(k, attr, fmt):
-        r = results[k]
-        if r is None:
-            return "n/a (no landscape)"
-        if not r.found and attr != "expanded":
-            return f"not found ({r.reason})"
-        return format(getattr(r, attr), fmt)
-
-    for label, unit, attr, fmt in (
-        ("Path length", "m", "path_length", ".2f"),
-        ("Computation time", "s", "computation_time", ".3g"),
-        ("Accumulated turns", "rad", "accumulated_turns", ".2f"),
-        ("Nodes expanded", "-", "expanded", "d"),
-    ):
-        rows.append(f"| {label} | {unit} | " + " | ".join(cell_of(k, attr, fmt) for k in keys) + " |")
-    if thesis:
-        for idx, (label, unit, fmt) in enumerate(
-            (("Table 6.4.2: path length", "m", ".2f"), ("Table 6.4.2: time", "s", ".3g"),
-             ("Table 6.4.2: turns", "rad", ".2f"))
-        ):
-            vals = [format(THESIS_TABLE_6_4_2[k][idx], fmt) if k in THESIS_TABLE_6_4_2 else "" for k in keys]
-            rows.append(f"| {label} | {unit} | " + " | ".join(vals) + " |")
-    return "\n".join(rows)
-
-
-#: Colour of the search-tree edges (not a legend element of cse1.viz.style: a light neutral).
-TREE_RGBA = (0.45, 0.50, 0.58, 0.55)
-#: Colour of path primitives that cut an obstructed cell (possible with collision="thesis").
-CUT_RGBA = (0.90, 0.05, 0.05, 1.0)
-
-
-def plot_search_tree(
-    ax: Axes, result: PlanResult, occupancy, cell, *, title: str | None = None, legend: bool = True
-) -> list:
-    """Draw a search tree and its path on a North-up chart, like Figs. 6.4.2/6.4.3.
-
-    Parameters
-    ----------
-    ax : matplotlib Axes
-        Gets the chart layout of :func:`cse1.viz.plots.plot_overlays` (East right, North up).
-    result : PlanResult
-    occupancy : (nx, ny) bool array, cell : (dX, dY)
-        The map the search ran on (drawn with :func:`cse1.viz.plots.plot_overlays`, with the
-        target, the waypoints and the WP path of the result, and the own ship at the start).
-    title : str, optional
-        Axes title; default: strategy and KPIs.
-    legend : bool
-        Add a legend (the shared legend of :mod:`cse1.viz.style` plus "search tree").
-
-    Returns
-    -------
-    list of matplotlib artists
-        As :func:`cse1.viz.plots.plot_overlays`, plus the tree (gid ``"search_tree"``, a
-        LineCollection of every primitive that entered OPEN, arcs drawn as arcs) and the path
-        along the primitives in bold (gid ``"path"``).
-    """
-    from matplotlib.collections import LineCollection
-    from matplotlib.lines import Line2D
-
-    from cse1.viz import plots, style
-    from cse1.guidance.overlays import Overlays
-
-    if not isinstance(result, PlanResult):
-        raise ParameterError(f"result must be a PlanResult, got {type(result).__name__}")
-    occ = _occupancy(occupancy)
-    ov = Overlays(obstacles=occ, cell=_cell(cell), target=result.goal,
-                  waypoints=result.waypoints if result.found else None)
-    artists = plots.plot_overlays(ax, ov, own_pose=result.start, legend=False)
-    lines = [p[:, ::-1] for p in result.tree_polylines()]
-    coll = LineCollection(lines, colors=[TREE_RGBA], linewidths=0.6, zorder=1.9)
-    coll.set_gid("search_tree")
-    ax.add_collection(coll, autolim=True)
-    artists.append(coll)
-    cuts = 0
-    if result.found and result.primitives.shape[0]:
-        pts = result.sample_path(0.05)
-        (ln,) = ax.plot(pts[:, 1], pts[:, 0], color=style.rgba("path"), linewidth=2.6, zorder=2.5)
-        ln.set_gid("path")
-        artists.append(ln)
-        # primitives of the path that the exact check rejects (only with collision="thesis")
-        checker = _Checker(occ, _cell(cell), result.params.contact_tol)
-        for prim in result.primitives:
-            if checker.collides(*(float(v) for v in prim)):
-                seg = _sample_primitives(prim.reshape(1, 5), 0.05, prim[:2])
-                (bad,) = ax.plot(seg[:, 1], seg[:, 0], color=CUT_RGBA, linewidth=3.2, zorder=2.6)
-                bad.set_gid("collision")
-                artists.append(bad)
-                cuts += 1
-    if title is None:
-        title = f"{result.primitives_kind}, {result.heuristic}: "
-        if result.found:
-            title += (f"{result.path_length:.1f} m, {result.accumulated_turns:.2f} rad, "
-                      f"{result.expanded} expanded, {1e3 * result.computation_time:.1f} ms")
-        else:
-            title += f"not found ({result.reason}), {result.expanded} expanded"
-    ax.set_title(title, fontsize=8)
-    if legend:
-        names = ["obstacle", "target", "own_ship"] + (["waypoint", "wp_path", "path"] if result.found else [])
-        handles = plots.legend_handles(names)
-        handles.append(Line2D([], [], color=TREE_RGBA, linewidth=0.8, label="search tree"))
-        if cuts:
-            handles.append(Line2D([], [], color=CUT_RGBA, linewidth=2.5, label="cuts an obstructed cell"))
-        ax.legend(handles=handles, fontsize=6, loc="upper right", framealpha=0.85)
-    return artists
-
-
-def plot_evaluation(
-    results: dict[tuple[str, str], PlanResult | None] | None = None, *, thesis_check: bool = True
-) -> tuple[Figure, Figure]:
-    """Figures like 6.4.2 (straight-line) and 6.4.3 (kinematics-based) on the evaluation map.
-
-    Parameters
-    ----------
-    results : dict, optional
-        As returned by :func:`evaluation_kpis` (computed if None).
-    thesis_check : bool
-        Add to the straight-line figure a panel (c): the Euclidean search with the thesis'
-        Bresenham-style check (``collision="thesis"``), path primitives that cut an obstructed
-        cell in red (the failure of Fig. 6.4.2b).
-
-    Returns
-    -------
-    (Figure, Figure)
-        Each with (a) the Euclidean and (b) the neural heuristic's search tree and path; a
-        missing neural result leaves its panel with a note.
-    """
-    import matplotlib.pyplot as plt
-
-    from cse1.viz import plots  # noqa: F401  (picks the Agg backend when headless, before any figure)
-    from cse1.systems.scenarios import evaluation_map
-
-    if results is None:
-        results = evaluation_kpis(repeats=1)
-    occ, cell, start, goal = evaluation_map()
-    figs = []
-    for prim, name in (("straight", "Fig. 6.4.2"), ("kinematic", "Fig. 6.4.3")):
-        panels = [("euclidean", "a", results.get((prim, "euclidean"))), ("neural", "b", results.get((prim, "neural")))]
-        if prim == "straight" and thesis_check:
-            any_res = next((r for r in results.values() if r is not None), None)
-            params = any_res.params if any_res is not None else None
-            res_c = plan(occ, cell, start, goal, "straight", "euclidean", params=params, collision="thesis")
-            panels.append(("euclidean, thesis' check", "c", res_c))
-        fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 5.6), layout="constrained")
-        for ax, (heur, tag, res) in zip(axes, panels):
-            if res is None:
-                ax.text(0.5, 0.5, "no neural landscape\n(cse1.guidance.binn not available)", ha="center",
-                        va="center", transform=ax.transAxes)
-                ax.set_axis_off()
-                continue
-            plot_search_tree(ax, res, occ, cell, legend=True)
-            extra = " [collision='thesis']" if res.params.collision == "thesis" else ""
-            ax.set_title(f"({tag}) " + ax.get_title() + extra, fontsize=8)
-        what = "straight-line" if prim == "straight" else "kinematics-based"
-        fig.suptitle(f"Hybrid A* search trees, {what} primitives (like {name}; reconstructed map)", fontsize=10)
-        figs.append(fig)
-    return figs[0], figs[1]

@@ -19,32 +19,10 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from cse1 import checks
-from cse1.errors import NonFiniteError, ParameterError, ShapeError
+from cse1.checks import as_points
+from cse1.errors import ParameterError, ShapeError
 
-__all__ = ["TargetShip", "Overlays", "cell_centres", "as_points"]
-
-
-def as_points(value, name: str, allow_empty: bool = False) -> np.ndarray:
-    """``value`` as a finite (n, 2) float array of North-East points (a read-only copy).
-
-    Raises ShapeError / NonFiniteError naming ``name``; ``allow_empty`` accepts no points.
-    """
-    try:
-        arr = np.array(value, dtype=float)  # a copy: later changes by the caller do not leak in
-    except (TypeError, ValueError):
-        raise ShapeError(f"{name} must be (n, 2) North-East points [m], got {value!r}") from None
-    if allow_empty and arr.size == 0:
-        arr = arr.reshape(0, 2)
-    if arr.ndim == 1 and arr.size == 2:
-        arr = arr.reshape(1, 2)
-    if arr.ndim != 2 or arr.shape[1] != 2:
-        raise ShapeError(f"{name} must be (n, 2) North-East points [m], got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise NonFiniteError(f"{name} must be finite, found NaN or inf")
-    if arr.shape[0] == 0 and not allow_empty:
-        raise ShapeError(f"{name} must hold at least one point")
-    arr.setflags(write=False)
-    return arr
+__all__ = ["TargetShip", "Overlays", "cell_centres"]
 
 
 def _point(value, name: str) -> tuple[float, float]:

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from cse1 import checks
+from cse1.errors import InputError, NonFiniteError, ParameterError, ShapeError
 from cse1.guidance.avoidance import Duty, ManoeuvreParams, choose_manoeuvre, holds, predict
 from cse1.guidance.binn import BINN, BINNParams
 from cse1.guidance.colregs import (
@@ -40,10 +41,9 @@ from cse1.guidance.colregs import (
     geometry,
     point_cells,
 )
-from cse1.errors import InputError, NonFiniteError, ParameterError, ShapeError
-from cse1.physics.frames import wrap_angle
 from cse1.guidance.hybrid_astar import HybridAStarParams, plan, primitive_collides
 from cse1.guidance.overlays import TargetShip
+from cse1.physics.frames import wrap_angle
 from cse1.physics.vessel import LENGTH
 
 __all__ = ["MODES", "HEADING_MODES", "PlannerParams", "PlannerOutput", "RecedingHorizonPlanner"]

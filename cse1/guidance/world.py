@@ -43,8 +43,8 @@ import numpy as np
 
 from cse1 import checks
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
-from cse1.physics.frames import wrap_angle
 from cse1.guidance.overlays import Overlays, TargetShip
+from cse1.physics.frames import wrap_angle
 from cse1.physics.vessel import LENGTH as HULL_LENGTH
 
 __all__ = [

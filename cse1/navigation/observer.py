@@ -36,8 +36,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cse1 import checks
-from cse1.control.backstepping import DesignModel
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
+from cse1.physics.design_model import DesignModel
 from cse1.physics.frames import wrap_angle
 
 __all__ = [

@@ -28,7 +28,7 @@ Conventions as everywhere in cse1: {n} with x North, y East, psi from North towa
 Parameters (:class:`KinematicParams`)
 -------------------------------------
 * turn_radius R = 2.368 m: the radius of the hybrid A* kinematic primitives,
-  :attr:`cse1.guidance.hybrid_astar.HybridAStarParams.turn_radius` = R_min / 0.7 with R_min = 3/2 L
+  :data:`cse1.physics.vessel.TURN_RADIUS` = R_min / 0.7 with R_min = 3/2 L
   (Fig. 6.4.3, 6.5), so a vessel driven by LOS can fly the planner's arcs;
 * heading_gain k_psi = 1.0 1/s, speed_time_constant T_u = 1.0 s: not in the thesis (its
   kinematic simulations assume the heading and the speed are followed); chosen so the heading
@@ -47,12 +47,12 @@ import numpy as np
 
 from cse1 import checks
 from cse1.errors import NonFiniteError, ParameterError, ShapeError, SimulationDivergedError
-from cse1.guidance.hybrid_astar import HybridAStarParams
+from cse1.physics.vessel import TURN_RADIUS
 
 __all__ = ["DEFAULT_TURN_RADIUS", "KinematicParams", "KinematicVessel", "KinematicRun"]
 
 #: Minimum turn radius R [m]: that of the hybrid A* kinematic primitives (R_min / 0.7 = 2.368 m).
-DEFAULT_TURN_RADIUS: float = HybridAStarParams().turn_radius
+DEFAULT_TURN_RADIUS: float = TURN_RADIUS
 
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi

@@ -35,8 +35,8 @@ from typing import Callable, Sequence
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from cse1.physics.current import Current
 from cse1.errors import NonFiniteError, ParameterError, ShapeError, SimulationDivergedError
+from cse1.physics.current import Current
 from cse1.physics.thrusters import ThrusterLayout, ThrusterLimits, extended_thrust_matrix, saturate
 from cse1.physics.vessel import VesselParams, acceleration, as_vector3, damping_matrix, rotation, skew
 

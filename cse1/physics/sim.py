@@ -99,7 +99,6 @@ from typing import Callable
 import mujoco
 import numpy as np
 
-from cse1.physics.current import Current
 from cse1.errors import (
     ModelError,
     ModelNotFoundError,
@@ -108,6 +107,7 @@ from cse1.errors import (
     ShapeError,
     SimulationDivergedError,
 )
+from cse1.physics.current import Current
 from cse1.physics.frames import heading_to_mujoco_quat
 from cse1.physics.thrusters import ACTUATOR_NAMES, ThrusterLimits, saturate
 from cse1.physics.vessel import VesselParams, as_floats, as_vector3, mass_matrix, rotation

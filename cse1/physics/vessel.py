@@ -73,6 +73,12 @@ __all__ = [
 
 #: Length over all [m] (Table 6.2.1a).
 LENGTH = 1.105
+#: The thesis' smallest turning radius of CSEI, R_min = 3/2 L [m] (6.5, the text of Table 6.5.2).
+R_MIN = 1.5 * LENGTH
+#: Turning radius the planner and the kinematic vessel assume, R = R_min / 0.7 = 2.368 m: Fig. 6.4.3's
+#: "turn rate 0.7 r_max" read as 70 % of the largest turn rate at the same speed
+#: (:class:`cse1.guidance.hybrid_astar.HybridAStarParams`).
+TURN_RADIUS = R_MIN / 0.7
 #: Breadth [m] (Table 6.2.1a).
 BEAM = 0.248
 

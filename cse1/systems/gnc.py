@@ -35,14 +35,15 @@ import numpy as np
 
 from cse1 import checks
 from cse1.control.allocation import Allocator
-from cse1.control.backstepping import DesignModel, ManeuveringController
-from cse1.guidance.bezier import BezierPath
+from cse1.control.backstepping import ManeuveringController
 from cse1.errors import Cse1Error, ParameterError
-from cse1.guidance.hybrid_astar import R_MIN
-from cse1.physics.frames import wrap_angle
-from cse1.navigation.observer import GNSSCompass, ObserverGains, PassiveObserver, gain_conditions
-from cse1.systems.pathfollow import PathFollowParams, speed_function
+from cse1.guidance.bezier import BezierPath
 from cse1.guidance.planner import HEADING_MODES, PlannerParams, RecedingHorizonPlanner
+from cse1.navigation.observer import GNSSCompass, ObserverGains, PassiveObserver, gain_conditions
+from cse1.physics.design_model import DesignModel
+from cse1.physics.frames import wrap_angle
+from cse1.physics.vessel import R_MIN
+from cse1.systems.pathfollow import PathFollowParams, speed_function
 
 #: Length [m] of the straight leg the loop builds to steer a heading (evade, stand on, give way):
 #: a minute at the cruise speed, rebuilt when the heading changes or the leg runs out.
@@ -484,9 +485,9 @@ def run_gnc(scenario, *, params: GNCParams | None = None, seed: int | None = Non
     -------
     GNCLog
     """
+    from cse1.physics.sim import Simulator
     from cse1.systems.runner import _check_deadline, _deadline, make_run_log
     from cse1.systems.scenarios import Scenario, load
-    from cse1.physics.sim import Simulator
 
     wall0 = _time.perf_counter()
     if isinstance(scenario, str):

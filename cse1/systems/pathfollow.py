@@ -16,21 +16,21 @@ y starboard).
 
 from __future__ import annotations
 
-from bisect import bisect_right
-
 import math
 import sys
 import time as _time
+from bisect import bisect_right
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from cse1 import checks
+from cse1.checks import as_points
 from cse1.control.allocation import AllocationParams, Allocator
-from cse1.control.backstepping import BacksteppingGains, DesignModel, ManeuveringController
-from cse1.guidance.bezier import BezierParams, BezierPath
+from cse1.control.backstepping import BacksteppingGains, ManeuveringController
 from cse1.errors import ParameterError
-from cse1.guidance.overlays import as_points
+from cse1.guidance.bezier import BezierParams, BezierPath
+from cse1.physics.design_model import DesignModel
 
 __all__ = ["PathFollowParams", "PathFollowLog", "follow_path", "speed_function", "speed_scale"]
 

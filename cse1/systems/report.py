@@ -21,10 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from cse1.viz import style
 from cse1.checks import json_safe
 from cse1.errors import InputError, ParameterError
 from cse1.systems.gnc import THESIS_TABLE_6_5_2, GNCLog
+from cse1.viz import style
 
 __all__ = ["kpi_table", "plot_control", "plot_observer", "plot_paths", "write_report"]
 

@@ -28,12 +28,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cse1 import checks
-from cse1.guidance.colregs import Encounter
 from cse1.errors import ParameterError, RunTimeoutError
-from cse1.physics.frames import wrap_angle
+from cse1.guidance.colregs import Encounter
 from cse1.guidance.los import LOSGuidance, LOSParams
 from cse1.guidance.overlays import Overlays
 from cse1.guidance.planner import HEADING_MODES, PlannerOutput, PlannerParams, RecedingHorizonPlanner
+from cse1.physics.frames import wrap_angle
 
 __all__ = ["RunLog", "RunOutcome", "make_run_log", "planner_params", "run", "VESSELS"]
 
@@ -451,7 +451,6 @@ def run(
     h = scenario.h
     every = max(1, round(checks.positive(update_interval, "update_interval", "s") / h))
     if planner is None:
-        from cse1.guidance.colregs import ColregsParams
 
         planner = planner_params(scenario)
     elif not isinstance(planner, PlannerParams):

@@ -76,8 +76,8 @@ from typing import Any
 import numpy as np
 
 from cse1.errors import InputError, ScenarioError
-from cse1.physics.vessel import LENGTH
 from cse1.guidance.world import DETECTION_RADIUS, MOTIONS, TS_RADIUS, U_THESIS, H, TargetShipSpec, World
+from cse1.physics.vessel import LENGTH
 
 __all__ = [
     "FORMATS",
@@ -91,7 +91,6 @@ __all__ = [
     "load",
     "loads",
     "parse_angle",
-    "run",
 ]
 
 #: The rules of the road a TS can be expected to give (thesis 4.2.5; the values of
@@ -966,13 +965,3 @@ def dump(scenario: Scenario, path: str | os.PathLike[str]) -> Path:
     except OSError as e:
         raise ScenarioError(f"{p}: cannot write the scenario file ({e.strerror or e})") from None
     return p
-
-
-# ------------------------------------------------------------------------------------------------
-
-
-def run(scenario, *args, **kwargs):
-    """Run a scenario: see :func:`cse1.systems.runner.run`."""
-    from cse1.systems.runner import run as _run
-
-    return _run(scenario, *args, **kwargs)

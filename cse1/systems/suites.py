@@ -17,9 +17,9 @@ import numpy as np
 
 from cse1 import checks
 from cse1.errors import ParameterError, ScenarioError
+from cse1.guidance.world import DETECTION_RADIUS, U_THESIS, TargetShipSpec
 from cse1.physics.frames import wrap_angle
 from cse1.systems.scenarios import SAFE_DISTANCE, Scenario, dumps, load
-from cse1.guidance.world import DETECTION_RADIUS, U_THESIS, TargetShipSpec
 
 __all__ = [
     "CONGESTED",

@@ -39,7 +39,6 @@ from typing import Any
 import numpy as np
 
 from cse1.checks import json_safe
-from cse1.systems.compliance import RULES, TYPES
 from cse1.errors import (
     Cse1Error,
     InputError,
@@ -49,6 +48,7 @@ from cse1.errors import (
     SystemDependencyError,
 )
 from cse1.physics.vessel import LENGTH
+from cse1.systems.compliance import RULES, TYPES
 
 __all__ = [
     "TYPES",

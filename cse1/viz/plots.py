@@ -25,10 +25,10 @@ from typing import TYPE_CHECKING, Callable, Iterable, Sequence
 import matplotlib
 import numpy as np
 
-from cse1.viz import style
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
 from cse1.guidance.overlays import Overlays, TargetShip
 from cse1.physics.vessel import BEAM, LENGTH
+from cse1.viz import style
 
 
 def _headless() -> bool:

@@ -54,14 +54,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterable, Iterator
 
+import mujoco  # after cse1.viz._gl (imported by the line above through the package)
 import numpy as np
 
-from cse1.viz import _gl, style
+from cse1.checks import as_points
 from cse1.errors import ParameterError, ShapeError, SystemDependencyError
+from cse1.guidance.overlays import Overlays, TargetShip
 from cse1.physics.frames import ned_to_mujoco
-from cse1.guidance.overlays import Overlays, TargetShip, as_points
-
-import mujoco  # after cse1.viz._gl (imported by the line above through the package)
+from cse1.viz import _gl, style
 
 __all__ = [
     "ChartView",

@@ -27,7 +27,6 @@ import tempfile
 import time
 from pathlib import Path
 
-from cse1.errors import ParameterError
 from cse1.course.grading.core import (
     GradedTest,
     GradeReport,
@@ -37,6 +36,7 @@ from cse1.course.grading.core import (
     lesson_module,
     module_spec,
 )
+from cse1.errors import ParameterError
 
 __all__ = ["grade_notebook", "exercise_cells", "lesson_from_filename", "DEFAULT_LOAD_TIMEOUT"]
 

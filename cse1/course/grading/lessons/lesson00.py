@@ -17,12 +17,11 @@ from __future__ import annotations
 
 import math
 
+import mujoco  # after cse1 (it picks MuJoCo's OpenGL backend first)
 import numpy as np
 
 import cse1
 from cse1.course.grading import answers, graded
-
-import mujoco  # after cse1 (it picks MuJoCo's OpenGL backend first)
 
 #: Table 6.2.1a/b: length over all [m] and thruster positions in {b} (x fwd, y stbd) [m]
 L_CSEI = 1.105

@@ -23,8 +23,8 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from cse1.physics import vessel
 from cse1.course.grading import graded
+from cse1.physics import vessel
 from cse1.physics.vessel import VesselParams
 
 #: the example velocity of the hand-computed cases [m/s, m/s, rad/s]

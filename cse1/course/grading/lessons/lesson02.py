@@ -23,8 +23,8 @@ import math
 
 import numpy as np
 
-from cse1.guidance.binn import BINNParams
 from cse1.course.grading import graded
+from cse1.guidance.binn import BINNParams
 
 # --------------------------------------------------------------------------------------------
 # helpers

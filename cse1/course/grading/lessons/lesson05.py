@@ -31,7 +31,9 @@ import math
 import numpy as np
 
 from cse1.course.grading import answers, graded
-from cse1.course.grading.answers import floats as _a, fmt, wrap as _wrap
+from cse1.course.grading.answers import floats as _a
+from cse1.course.grading.answers import fmt
+from cse1.course.grading.answers import wrap as _wrap
 
 TOL = 1e-9
 PI = math.pi

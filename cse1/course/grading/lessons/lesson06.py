@@ -32,7 +32,8 @@ import numpy as np
 from numpy.polynomial import Polynomial
 
 from cse1.course.grading import answers, graded
-from cse1.course.grading.answers import fmt as _fmt, wrap as _wrap
+from cse1.course.grading.answers import fmt as _fmt
+from cse1.course.grading.answers import wrap as _wrap
 
 PI = math.pi
 TOL = 1e-9

@@ -31,7 +31,9 @@ import time
 import numpy as np
 
 from cse1.course.grading import answers, graded
-from cse1.course.grading.answers import floats as _a, fmt as _fmt, wrap as _wrap
+from cse1.course.grading.answers import floats as _a
+from cse1.course.grading.answers import fmt as _fmt
+from cse1.course.grading.answers import wrap as _wrap
 
 PI = math.pi
 TOL = 1e-9

@@ -35,7 +35,9 @@ import math
 import numpy as np
 
 from cse1.course.grading import answers, graded
-from cse1.course.grading.answers import floats as _a, fmt as _fmt, wrap as _wrap
+from cse1.course.grading.answers import floats as _a
+from cse1.course.grading.answers import fmt as _fmt
+from cse1.course.grading.answers import wrap as _wrap
 
 PI = math.pi
 TOL = 1e-9
@@ -296,8 +298,8 @@ def test_observer_rhs_injection_and_dead_reckoning(ns):
 
 
 def _cse1_rhs(eta_hat, nu_hat, b_hat, y, tau, M, D, L1, L2, L3):
-    from cse1.control.backstepping import DesignModel
     from cse1.navigation.observer import ObserverGains, PassiveObserver
+    from cse1.physics.design_model import DesignModel
 
     obs = PassiveObserver(model=DesignModel(M, D), gains=ObserverGains(L1, L2, L3), eta0=eta_hat, check=False)
     obs.nu_hat, obs.b_hat = _a(nu_hat), _a(b_hat)

@@ -109,8 +109,9 @@ class _Fixed:
 
 
 def _controller(path_wps, psi0, h):
-    from cse1.control.backstepping import DesignModel, ManeuveringController
+    from cse1.control.backstepping import ManeuveringController
     from cse1.guidance.bezier import BezierPath
+    from cse1.physics.design_model import DesignModel
     from cse1.systems.pathfollow import PathFollowParams, speed_function
 
     P = PathFollowParams(dt=h, ramp_time=5.0)
