@@ -1,89 +1,13 @@
 """MuJoCo physics of CSEI with the thesis' hydrodynamics, exact added mass included.
 
-MuJoCo integrates the rigid body (mass, inertia and the rigid-body Coriolis terms come from its
-own dynamics). A passive-force callback adds what the water does, so that the motion is that of
-the 3DOF maneuvering model (3.1.5) with App. A:
-
-    (M_RB + M_A) nu_dot + C_RB(nu) nu + C_A(nu) nu + D(nu) nu = tau            (3.1.5b)
-
-How added mass is made exact
-----------------------------
-MuJoCo alone would solve M_RB nu_dot + C_RB(nu) nu = tau_mj + tau_h for whatever force tau_h
-we add. Every force on the hull is known when MuJoCo calls ``mjcb_passive`` (velocity stage,
-before accelerations): the actuator forces follow from ``ctrl`` (motors with fixed gain), the
-user's direct body force tau is held by the :class:`Simulator` (and applied by the callback, in
-the body frame at every RK4 stage), and external ``qfrc_applied`` and the hull's
-``xfrc_applied`` are inputs. So the callback
-first solves the thesis model for the true acceleration
-
-    nu_dot* = M^-1 (tau_total - C(nu) nu - D(nu) nu)
-
-and then adds (besides the user's tau)
-
-    tau_h = -M_A nu_dot* - C_A(nu) nu - D(nu) nu,
-
-which makes M_RB nu_dot + C_RB nu = tau_total + tau_h hold with nu_dot = nu_dot* exactly: no
-lagged acceleration, no filter, stable for any added-mass ratio (Y_vdot is 70 % of m here).
-With MuJoCo's RK4 the callback runs at every stage, so the physics is RK4 of (3.1.5) itself.
-MuJoCo's rigid-body Coriolis is not added twice: only the added-mass part C_A enters tau_h.
-
-Ocean currents
---------------
-With a :class:`cse1.physics.current.Current` (``Simulator(current=...)``, :meth:`Simulator.set_current`)
-the water moves with v_c^n(t) = V_c [cos beta_c, sin beta_c] in {n}; in {b} it is
-nu_c = R(psi)^T [v_c^n; 0] and the velocity through the water is nu_r = nu - nu_c (3.1.2). The
-rigid body moves with the absolute velocity and the hydrodynamics act on the relative one
-(Fossen 2021, ch. 10):
-
-    M_RB nu_dot + C_RB(nu) nu + M_A nu_r_dot + C_A(nu_r) nu_r + D(nu_r) nu_r = tau       (1)
-
-    nu_r_dot = nu_dot - nu_c_dot,   nu_c_dot = [r v_c, -r u_c, 0]^T + R(psi)^T [dv_c^n/dt; 0]
-
-The thesis writes (3.1.1b), in 3DOF M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r = tau. Both forms
-are the same for a current constant in {n}, for CSEI and for any x_g: the rigid-body Coriolis
-force of (A.2), C_RB(nu) nu = [-m (x_g r + v) r, m u r, m x_g u r]^T, is one vector whatever the
-parametrisation of C_RB (the skew (A.2) form or Fossen's linear-velocity-independent
-m [[0, -r, -x_g r], [r, 0, 0], [x_g r, 0, 0]] give the same product), and it is affine in
-(u, v) at fixed r, so C_RB(nu) nu - C_RB(nu_r) nu_r = m [-v_c r, u_c r, x_g u_c r]^T, which is
-exactly -M_RB [r v_c, -r u_c, 0]^T. Hence, identically,
-
-    M_RB nu_dot + C_RB(nu) nu = M_RB nu_r_dot + C_RB(nu_r) nu_r + M_RB R(psi)^T [dv_c^n/dt; 0]
-
-and (1) is
-
-    M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r = tau - M_RB R(psi)^T [dv_c^n/dt; 0]         (2)
-
-Numerically (tests/test_current.py) the two forms give the same acceleration to 2e-16 m/s^2
-with a constant current, and differ by exactly M^-1 M_RB R^T dv_c^n/dt when it varies: the
-thesis form also drags the rigid body with the water's acceleration. cse1 uses (1) (= (2)).
-The parametrisation would matter only if C_RB(.) were evaluated at one velocity and multiplied
-by another.
-
-The callback solves (2) for nu_r_dot* (the scalar maths above with u - u_c, v - v_c in place of
-u, v, plus the force -M_RB R^T dv_c^n/dt for a varying current) and adds
-
-    tau_h = -M_A nu_r_dot* - C_A(nu_r) nu_r - D(nu_r) nu_r,
-
-so MuJoCo's M_RB nu_dot + C_RB(nu) nu = tau_total + tau_h is (1) with nu_dot = nu_r_dot* +
-nu_c_dot: exact, as without a current. A varying current is evaluated at ``d.time``, which
-MuJoCo 4.0.1's RK4 sets to each stage's time (t, t + h/2, t + h/2, t + h; checked by a test).
-One callback serves both: without a current (None, or speed 0) nu_c = 0 and every operation
-reduces to that of still water (x - 0.0 = x), so the physics is bit-for-bit the same (tested,
-also for a "varying" current held at speed 0 by its bounds); the few extra float operations
-cost about 2 % of the callback (benchmarks/physics.py).
-
-Callbacks are process-global
-----------------------------
-``mujoco.set_mjcb_passive`` holds one function for the whole process, and MuJoCo also calls it
-while it compiles any model (with an ``MjData`` that Python cannot see, which makes a Python
-callback fail the compile). So a simulator installs its callback only while it steps: the
-install-step-restore section is guarded by a process-wide lock, and whatever callback was
-installed before is put back afterwards. Any number of :class:`Simulator` objects coexist,
-interleaved in any order; closing one cannot affect another; models compile normally in
-between. For driving MuJoCo directly (``mujoco.mj_step(sim.model, sim.data)``), use
-``with sim.hydrodynamics_installed(): ...``.
-
-Frames: see :mod:`cse1.physics.frames`; qpos of the hull is eta = [x_N, y_E, psi] and qvel is eta_dot.
+:class:`Simulator` steps MuJoCo's rigid body (mass, inertia, rigid-body Coriolis) with the
+passive-force callback of :mod:`cse1.physics.hydrodynamics`, so that the hull moves by the
+3DOF maneuvering model (3.1.5) with App. A, in still water or a current (3.1.2); thrusters
+are MuJoCo actuators (Table 6.2.1). :class:`SimResult` holds a run's time series;
+:func:`load_model` and :func:`default_model_path` load ``mjcf/cse1.xml`` (optionally with
+target-ship bodies, :func:`target_ship_bodies`). The callback is installed only while a
+simulator steps, so any number coexist. Frames: qpos of the hull is eta = [x_N, y_E, psi]
+and qvel is eta_dot (:mod:`cse1.physics.frames`). How and why: ``docs/physics.md``.
 """
 
 from __future__ import annotations
@@ -91,7 +15,6 @@ from __future__ import annotations
 import math
 import os
 import sys
-import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -107,10 +30,11 @@ from cse1.errors import (
     ShapeError,
     SimulationDivergedError,
 )
+from cse1.physics import hydrodynamics as _hydro
 from cse1.physics.current import Current
 from cse1.physics.frames import heading_to_mujoco_quat
 from cse1.physics.thrusters import ACTUATOR_NAMES, ThrusterLimits, saturate
-from cse1.physics.vessel import VesselParams, as_floats, as_vector3, mass_matrix, rotation
+from cse1.physics.vessel import VesselParams, as_floats, as_vector3, rotation
 
 __all__ = ["Simulator", "SimResult", "default_model_path", "load_model", "target_ship_bodies", "TS_PARK"]
 
@@ -297,221 +221,6 @@ def _place_target_ships(d: mujoco.MjData, mocap_ids, poses: np.ndarray) -> None:
             d.mocap_quat[mid] = (1.0, 0.0, 0.0, 0.0)
 
 
-# --------------------------------------------------------------------------------------------
-# the process-global passive callback, held only while a simulator steps
-# --------------------------------------------------------------------------------------------
-
-#: Serialises the install-step-restore sections of all simulators (the callback is global).
-_lock = threading.RLock()
-
-
-class _Installed:
-    """Context manager: ``mjcb_passive`` = ``handler`` inside, the previous callback after."""
-
-    __slots__ = ("chain", "entered", "handler", "previous")
-
-    def __init__(self, handler, chain: list) -> None:
-        self.handler = handler
-        self.chain = chain  # the handler hands foreign MjData over to chain[0]
-        self.previous = None
-        self.entered = False
-
-    def __enter__(self):
-        _lock.acquire()
-        try:
-            self.previous = mujoco.get_mjcb_passive()
-            self.chain[0] = self.previous
-            mujoco.set_mjcb_passive(self.handler)
-            self.entered = True
-        except BaseException:
-            _lock.release()
-            raise
-        return self
-
-    def __exit__(self, *exc) -> None:
-        try:
-            mujoco.set_mjcb_passive(self.previous)
-        finally:
-            self.previous = None
-            self.chain[0] = None
-            self.entered = False
-            _lock.release()
-
-    def swap(self, handler) -> None:
-        """Use ``handler`` from now on (at once if installed: inside a ``with`` block)."""
-        with _lock:
-            self.handler = handler
-            if self.entered:
-                mujoco.set_mjcb_passive(handler)
-
-
-def _hand_over(chain: list, m, d) -> None:
-    """Serve an ``MjData`` that is not the simulator's with the callback it displaced."""
-    prev = chain[0]
-    if prev is not None:
-        prev(m, d)
-
-
-def _make_hydro_handler(
-    qpos: np.ndarray,
-    qvel: np.ndarray,
-    ctrl: np.ndarray,
-    qfrc_applied: np.ndarray,
-    qfrc_passive: np.ndarray,
-    xfrc_hull: np.ndarray,
-    xipos_hull: np.ndarray,
-    xpos_hull: np.ndarray,
-    dofs: tuple[int, int, int],
-    act_ids: tuple[int, ...],
-    b_e: np.ndarray,
-    clamp: np.ndarray,
-    tau_user: list,
-    p: VesselParams,
-    address: int,
-    chain: list,
-    current: Current | None = None,
-) -> Callable[[object, object], None]:
-    """Build the per-simulator callback body: scalar maths on precomputed constants.
-
-    It reads only views of the simulator's own ``MjData`` (captured here, so no lookup or
-    allocation beyond a few small lists happens in the hot path) and adds R(psi) tau_h to
-    ``qfrc_passive`` (see the module docstring for tau_h). Called for any other ``MjData`` (a
-    thread stepping another model meanwhile), it hands over to the callback it displaced.
-
-    In a current (see "Ocean currents" above) the maths runs on the relative velocity
-    nu_r = nu - nu_c: it solves (2) of the module docstring for nu_r_dot* and adds
-    tau_h = tau - M_A nu_r_dot* - C_A(nu_r) nu_r - D(nu_r) nu_r. A varying current is evaluated
-    at ``d.time``, which MuJoCo's RK4 sets to each stage's time (t, t + h/2, t + h/2, t + h).
-    Without one (None, or speed 0) nu_c = 0 and every operation reduces to the one of (3.1.5)
-    (x - 0.0 = x), so the physics is bit-for-bit that of still water.
-    """
-    ix, iy, ipsi = dofs
-    M = mass_matrix(p)
-    Minv = np.linalg.inv(M)
-    m11 = float(M[0, 0])
-    i11 = 1.0 / m11
-    i22, i23, i32, i33 = (float(Minv[1, 1]), float(Minv[1, 2]), float(Minv[2, 1]), float(Minv[2, 2]))
-    a11, a22, a23, a32, a33 = -p.X_udot, -p.Y_vdot, -p.Y_rdot, -p.N_vdot, -p.N_rdot
-    m22 = float(M[1, 1])
-    m23 = float(M[1, 2])
-    Xud, Yvd, Yrd = p.X_udot, p.Y_vdot, p.Y_rdot
-    # M_RB of (A.1), for the force M_RB R^T dv_c^n/dt of a current that varies in {n}
-    mass, mxg = p.m, p.m * p.x_g
-    Xu, Xuu, Xuuu = p.X_u, p.X_uu, p.X_uuu
-    Yv, Yvv, Yrv, Yvvv = p.Y_v, p.Y_vv, p.Y_rv, p.Y_vvv
-    Yr, Yvr, Yrr, Yrrr = p.Y_r, p.Y_vr, p.Y_rr, p.Y_rrr
-    Nv, Nvv, Nrv, Nvvv = p.N_v, p.N_vv, p.N_rv, p.N_vvv
-    Nr, Nvr, Nrr, Nrrr = p.N_r, p.N_vr, p.N_rr, p.N_rrr
-    bX = [float(x) for x in b_e[0]]
-    bY = [float(x) for x in b_e[1]]
-    bN = [float(x) for x in b_e[2]]
-    lo = [float(x) for x in clamp[:, 0]]
-    hi = [float(x) for x in clamp[:, 1]]
-    acts = tuple(zip(act_ids, bX, bY, bN, lo, hi))
-    cos, sin, fabs = math.cos, math.sin, math.fabs
-    if current is None or current.is_zero:
-        varying, sample, cvn, cve = False, None, 0.0, 0.0
-    else:
-        varying = current.varying
-        sample = current.sample
-        cvn, cve, _, _ = current.sample(0.0)
-
-    def handler(m, d) -> None:
-        if d._address != address:
-            return _hand_over(chain, m, d)
-        psi = qpos[ipsi]
-        c = cos(psi)
-        s = sin(psi)
-        qv = qvel.tolist()
-        xd = qv[ix]
-        yd = qv[iy]
-        r = qv[ipsi]
-        u = c * xd + s * yd
-        v = -s * xd + c * yd
-        # the current in {b} (3.1.2); "+ 0.0" turns a -0.0 into 0.0 so that u - uc is u exactly
-        if varying:
-            vn, ve, an, ae = sample(d.time)
-        else:
-            vn, ve = cvn, cve
-        uc = c * vn + s * ve + 0.0
-        vc = -s * vn + c * ve + 0.0
-        ur = u - uc
-        vr = v - vc
-        tX, tY, tN = tau_user
-        X, Y, N = tX, tY, tN
-        cl = ctrl.tolist()
-        for k, fx, fy, fn, lo_k, hi_k in acts:
-            f = cl[k]
-            if f < lo_k:
-                f = lo_k
-            elif f > hi_k:
-                f = hi_k
-            if f:
-                X += fx * f
-                Y += fy * f
-                N += fn * f
-        qa = qfrc_applied.tolist()
-        ax, ay = qa[ix], qa[iy]
-        if ax or ay:
-            X += c * ax + s * ay
-            Y += -s * ax + c * ay
-        N += qa[ipsi]
-        xf = xfrc_hull.tolist()
-        if xf[0] or xf[1] or xf[5]:
-            fn_, fe = xf[0], -xf[1]
-            ci, co = xipos_hull.tolist(), xpos_hull.tolist()
-            rn, re = ci[0] - co[0], co[1] - ci[1]
-            X += c * fn_ + s * fe
-            Y += -s * fn_ + c * fe
-            N += -xf[5] + rn * fe - re * fn_
-        # D(nu_r) nu_r, (A.3)-(A.4)
-        au = fabs(ur)
-        av = fabs(vr)
-        ar = fabs(r)
-        d11 = -Xu - Xuu * au - Xuuu * ur * ur
-        d22 = -Yv - Yvv * av - Yrv * ar - Yvvv * vr * vr
-        d23 = -Yr - Yvr * av - Yrr * ar - Yrrr * r * r
-        d32 = -Nv - Nvv * av - Nrv * ar - Nvvv * vr * vr
-        d33 = -Nr - Nvr * av - Nrr * ar - Nrrr * r * r
-        Du = d11 * ur
-        Dv = d22 * vr + d23 * r
-        Dr = d32 * vr + d33 * r
-        # C(nu_r) nu_r, (A.2)
-        c13 = -(m23 * r + m22 * vr)
-        c23 = m11 * ur
-        Cu = c13 * r
-        Cv = c23 * r
-        Cr = -c13 * ur - c23 * vr
-        # relative acceleration from (2): M nu_r_dot = tau - M_RB R^T dv_c/dt - C(nu_r) nu_r - D(nu_r) nu_r
-        n1 = X - Cu - Du
-        n2 = Y - Cv - Dv
-        n3 = N - Cr - Dr
-        if varying:
-            fa = c * an + s * ae + 0.0  # R^T dv_c^n/dt in {b}
-            fb = -s * an + c * ae + 0.0
-            n1 -= mass * fa
-            n2 -= mass * fb
-            n3 -= mxg * fb
-        ud = i11 * n1
-        vd = i22 * n2 + i23 * n3
-        rd = i32 * n2 + i33 * n3
-        # C_A(nu_r) nu_r
-        c13a = Yrd * r + Yvd * vr
-        c23a = -Xud * ur
-        CAu = c13a * r
-        CAv = c23a * r
-        CAr = -c13a * ur - c23a * vr
-        # tau_h = tau - M_A nu_r_dot - C_A(nu_r) nu_r - D(nu_r) nu_r in {b}, then R(psi) (.)
-        hx = tX - a11 * ud - CAu - Du
-        hy = tY - (a22 * vd + a23 * rd) - CAv - Dv
-        hn = tN - (a32 * vd + a33 * rd) - CAr - Dr
-        qfrc_passive[ix] += c * hx - s * hy
-        qfrc_passive[iy] += s * hx + c * hy
-        qfrc_passive[ipsi] += hn
-
-    return handler
-
-
 def _current_arg(current) -> Current:
     """``current`` as a :class:`Current` (None = none), or raise ParameterError."""
     if current is None:
@@ -519,24 +228,6 @@ def _current_arg(current) -> Current:
     if not isinstance(current, Current):
         raise ParameterError(f"current must be a cse1.physics.current.Current or None, got {current!r}")
     return current
-
-
-def _make_tau_handler(qpos, qfrc_passive, dofs, tau_user: list, address: int, chain: list):
-    """Callback of a simulator without hydrodynamics: only R(psi) tau, tau held in {b}."""
-    ix, iy, ipsi = dofs
-    cos, sin = math.cos, math.sin
-
-    def handler(m, d) -> None:
-        if d._address != address:
-            return _hand_over(chain, m, d)
-        psi = qpos[ipsi]
-        c, s = cos(psi), sin(psi)
-        X, Y, N = tau_user
-        qfrc_passive[ix] += c * X - s * Y
-        qfrc_passive[iy] += s * X + c * Y
-        qfrc_passive[ipsi] += N
-
-    return handler
 
 
 # --------------------------------------------------------------------------------------------
@@ -595,7 +286,7 @@ class Simulator:
     current : cse1.physics.current.Current or None
         Ocean current (thesis (3.1.1b)-(3.1.2)): the hydrodynamics act on the velocity relative
         to the water, nu_r = nu - nu_c. None (default) = no current, the physics of (3.1.5)
-        exactly. See :attr:`current`, :meth:`set_current`, :attr:`nu_r` and the module docstring.
+        exactly. See :attr:`current`, :meth:`set_current`, :attr:`nu_r` and docs/physics.md.
         Needs ``hydrodynamics=True``.
 
     Notes
@@ -687,20 +378,20 @@ class Simulator:
                 d.xfrc_applied[self._hull], d.xipos[self._hull], d.xpos[self._hull], self._dofs, self._act_ids, self._b_e, clamp, self._tau_user, self.params,
                 d._address, chain,
             )
-            self._installed = _Installed(self._hydro_handler(self._current), chain)
+            self._installed = _hydro.Installed(self._hydro_handler(self._current), chain)
         else:
             self._installed = None
         # without hydrodynamics, a light callback still applies the direct force tau
         chain2: list = [None]
-        self._bare_installed = _Installed(
-            _make_tau_handler(d.qpos, d.qfrc_passive, self._dofs, self._tau_user, d._address, chain2), chain2
+        self._bare_installed = _hydro.Installed(
+            _hydro.make_tau_handler(d.qpos, d.qfrc_passive, self._dofs, self._tau_user, d._address, chain2), chain2
         )
         self.reset()
 
     # ---------------------------------------------------------------- the current
     def _hydro_handler(self, current: Current):
         """The hydrodynamic callback for ``current``."""
-        return _make_hydro_handler(*self._hydro_args, current)
+        return _hydro.make_hydro_handler(*self._hydro_args, current)
 
     @property
     def current(self) -> Current:

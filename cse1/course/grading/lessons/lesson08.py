@@ -20,7 +20,7 @@ Truth: values worked out by hand in this file; invariants (the injection vanishe
 eta_hat = y and the right-hand side is then the design model (3.2.1) itself; a heading
 measured 2 pi further round is the same measurement; turning the whole problem by an angle
 turns the answer in {n} and leaves it unchanged in {b}); the cse1 implementation
-(``PassiveObserver.derivatives``, which tests/test_observer.py holds to exact convergence on the
+(``PassiveObserver.derivatives``, which tests/navigation/test_observer.py holds to exact convergence on the
 design model in four headings) for random full matrices; and closed loops written out in this
 file: the student's observer on the design model (3.2.1) with CSEI's M and D typed in from
 Tables A.1-A.2, sailing North, East, South and West with the thesis' bias, and the student's

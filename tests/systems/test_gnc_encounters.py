@@ -1,7 +1,7 @@
 """Every encounter scenario of 6.4 through the full GNC loop on MuJoCo (observer on noisy
 measurements with the 6.5.1 bias, Bézier paths, backstepping, allocation).
 
-The same pass criteria as the LOS runs of tests/test_runner.py — reached, no collision, the
+The same pass criteria as the LOS runs of tests/systems/test_runner.py — reached, no collision, the
 scenario's safe distance, never trapped, the rule and the manoeuvre COLREGs asks for — plus
 the path-following KPIs of Table 6.5.2 and the observer's accuracy, now that the controller
 only sees estimates.

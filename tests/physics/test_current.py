@@ -21,7 +21,7 @@ from cse1.physics.current import Current
 from cse1.physics.reference import PiecewiseConstant
 from cse1.physics.vessel import VesselParams, damping_matrix, mass_matrix, rigid_body_mass_matrix, rotation
 
-POS_TOL = 1e-4  # m, as tests/test_physics.py
+POS_TOL = 1e-4  # m, as tests/physics/test_physics.py
 PSI_TOL = 1e-4  # rad
 VEL_TOL = 1e-5  # m/s, rad/s
 

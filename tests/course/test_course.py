@@ -23,7 +23,7 @@ import pytest
 from cse1.course import builder as course
 from cse1.course.builder import BEGIN, END, CourseError, stub_source, student_notebook
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SOLUTIONS = sorted((ROOT / "course" / "solutions").glob("[0-9][0-9]_*.ipynb"))
 IDS = [p.stem for p in SOLUTIONS]
 

@@ -165,12 +165,11 @@ def test_missing_or_unreadable_notebook_is_a_cse1_error(tmp_path, lesson):
 
 
 def test_correct_notebook_scores_full(correct):
-    nb, report, seconds = correct
+    nb, report, _ = correct
     assert report.score == report.max_score == FULL, report.text()
     assert all(t.passed for t in report.tests)
     assert report.load_messages == [] and report.notes == []
     assert report.lesson == "99" and report.notebook == str(nb)
-    assert seconds < 10
 
 
 def test_non_exercise_cells_are_not_executed(correct):

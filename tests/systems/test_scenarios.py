@@ -33,7 +33,7 @@ ENCOUNTERS = {  # built-in name: (thesis TS, motion, safe distance [m])
     "random_head_on": ("HO", "random_walk", 2 * L),
 }
 THESIS_FILES = (*ENCOUNTERS, "evaluation", "crossing_and_head_on", "gnc_crossing")
-BUILTINS = (*THESIS_FILES, *SUITES["imazu"], *SUITES["congested"])  # the suites: tests/test_suites.py
+BUILTINS = (*THESIS_FILES, *SUITES["imazu"], *SUITES["congested"])  # the suites: tests/systems/test_suites.py
 DATA = Path(sc.__file__).parent / "scenario_files"
 
 
