@@ -7,14 +7,15 @@ non-finite number raises :class:`~cse1.errors.NonFiniteParameterError`, which is
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from typing import Any
+from typing import Any, Self
 
 import numpy as np
 
 from cse1.errors import NonFiniteError, NonFiniteParameterError, ParameterError, ShapeError
 
-__all__ = ["real", "positive", "non_negative", "integer", "matrix3", "vector", "cell_size", "occupancy_grid",
+__all__ = ["Params", "real", "positive", "non_negative", "integer", "matrix3", "vector", "cell_size", "occupancy_grid",
            "as_points", "json_safe"]
 
 
@@ -135,3 +136,31 @@ def json_safe(obj: Any) -> Any:
     if isinstance(obj, (list, tuple)):
         return [json_safe(v) for v in obj]
     return obj
+
+
+class Params:
+    """Base of cse1's frozen parameter dataclasses (``*Params``, ``*Gains``): defaults are the
+    thesis' values, each subclass validates its fields in ``__post_init__``, and :meth:`replace`
+    gives a validated copy.
+
+    Examples
+    --------
+    >>> from cse1.guidance.los import LOSParams
+    >>> LOSParams().replace(lookahead=4.0).lookahead
+    4.0
+    >>> LOSParams().replace(look_ahead=4.0)
+    Traceback (most recent call last):
+    ...
+    cse1.errors.ParameterError: unknown field 'look_ahead' of LOSParams; its fields: ...
+    """
+
+    __slots__ = ()
+
+    def replace(self, **changes: Any) -> Self:
+        """A copy with some fields changed, validated like a new instance; an unknown field
+        raises :class:`~cse1.errors.ParameterError` naming it."""
+        known = [f.name for f in dataclasses.fields(self)]
+        for k in changes:
+            if k not in known:
+                raise ParameterError(f"unknown field {k!r} of {type(self).__name__}; its fields: {', '.join(known)}")
+        return dataclasses.replace(self, **changes)

@@ -14,6 +14,7 @@ _SHARED_RUNS = {"test_runner", "test_gnc", "test_pathfollow", "test_report"}
 
 def pytest_collection_modifyitems(config, items):
     for item in items:
-        name = item.module.__name__.rsplit(".", 1)[-1] if item.module is not None else ""
+        module = getattr(item, "module", None)  # a doctest item has none
+        name = module.__name__.rsplit(".", 1)[-1] if module is not None else ""
         if name in _SHARED_RUNS:
             item.add_marker(pytest.mark.xdist_group(name))

@@ -89,7 +89,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cse1.checks import positive
+from cse1.checks import Params, positive
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
 from cse1.physics.thrusters import ThrusterLayout, ThrusterLimits, extended_thrust_matrix
 from cse1.physics.thrusters import vsp_polar as _vsp_polar
@@ -355,7 +355,7 @@ def _as_u_array(u_e) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class AllocationParams:
+class AllocationParams(Params):
     """Weights and tolerances of :func:`allocate`, problem (*) of the module notes.
 
     Parameters

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cse1.checks import as_points
+from cse1.checks import Params, as_points
 from cse1.errors import ParameterError
 from cse1.physics.frames import wrap_angle
 from cse1.physics.sim import SimResult, Simulator
@@ -33,7 +33,7 @@ __all__ = ["AutopilotGains", "HeadingSpeedAutopilot", "follow_waypoints", "Waypo
 
 
 @dataclass(frozen=True)
-class AutopilotGains:
+class AutopilotGains(Params):
     """Gains of the heading PID and the surge-speed PI.
 
     Parameters

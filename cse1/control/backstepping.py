@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cse1 import checks
+from cse1.checks import Params
 from cse1.errors import ParameterError, ShapeError
 from cse1.physics.design_model import DesignModel
 
@@ -72,7 +73,7 @@ _TWO_PI = 2.0 * math.pi
 
 
 @dataclass(frozen=True, eq=False)
-class BacksteppingGains:
+class BacksteppingGains(Params):
     """Gains of the maneuvering controller (5.3.2), (5.3.3), (5.3.8).
 
     Parameters

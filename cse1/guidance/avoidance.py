@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from cse1 import checks
+from cse1.checks import Params
 from cse1.errors import ParameterError
 from cse1.physics.vessel import LENGTH
 
@@ -57,7 +58,7 @@ class Duty:
 
 
 @dataclass(frozen=True)
-class ManoeuvreParams:
+class ManoeuvreParams(Params):
     """Parameters of :func:`choose_manoeuvre`.
 
     Parameters
@@ -105,10 +106,6 @@ class ManoeuvreParams:
         for name in ("min_alteration", "horizon", "step", "turn_radius", "stop_time", "obstacle_horizon",
                      "os_radius", "cross_ahead_range", "near_horizon"):
             object.__setattr__(self, name, checks.positive(getattr(self, name), f"ManoeuvreParams.{name}"))
-
-    def replace(self, **changes) -> "ManoeuvreParams":
-        """A copy with some fields changed (validated like a new instance)."""
-        return replace(self, **changes)
 
 
 @dataclass(frozen=True)

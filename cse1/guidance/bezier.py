@@ -80,7 +80,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass
 from functools import lru_cache
 from math import comb
 from typing import Any, NamedTuple
@@ -88,6 +88,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from cse1 import checks
+from cse1.checks import Params
 from cse1.errors import InputError, NonFiniteError, ParameterError, ShapeError
 
 __all__ = [
@@ -153,7 +154,7 @@ _ON_INFEASIBLE = ("raise", "relax")
 
 
 @dataclass(frozen=True)
-class BezierParams:
+class BezierParams(Params):
     """Parameters of the path generator (defaults: Table 6.5.1 on the 3 m grid, dX = 3 m).
 
     Parameters
@@ -247,14 +248,6 @@ class BezierParams:
         could not have met (5.2.8) with zeta = 1.5 m); ``corridor=False`` reproduces that run.
         """
         return cls(heading="leg", **changes)
-
-    def replace(self, **changes: Any) -> BezierParams:
-        """A copy with some fields changed (validated like a new instance)."""
-        known = {f.name for f in fields(BezierParams)}
-        for k in changes:
-            if k not in known:
-                raise ParameterError(f"unknown Bezier parameter {k!r}; known: {sorted(known)}")
-        return replace(self, **changes)
 
 
 # ------------------------------------------------------------------------------------------------

@@ -59,13 +59,14 @@ the weights in 1/s (the thesis lists them without units).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from scipy import ndimage
 
 from cse1 import checks
+from cse1.checks import Params
 from cse1.errors import ConvergenceError, InputError, NonFiniteError, ParameterError, ShapeError
 
 __all__ = [
@@ -143,7 +144,7 @@ def _at_most(ratio: float) -> int:
 
 
 @dataclass(frozen=True)
-class BINNParams:
+class BINNParams(Params):
     """Parameters of the shunting model (4.1.1) and of its steady-state criterion.
 
     Defaults are Table 4.2.1 except ``mu`` (see below). Units: time in s, so A, kappa and the
@@ -202,10 +203,6 @@ class BINNParams:
         values: dict[str, Any] = {"mu": 10.0}
         values.update(overrides)
         return cls(**values)
-
-    def replace(self, **changes: Any) -> BINNParams:
-        """A copy with some fields changed (validated like a new instance)."""
-        return replace(self, **changes)
 
     def radius(self, cell: tuple[float, float]) -> float:
         """r0 for a grid of cell size ``cell`` = (dX, dY) [m]: ``r0`` or 2 max(dX, dY) (Table 4.2.1)."""
@@ -496,7 +493,7 @@ class BINN:
     >>> net = BINN((14, 14), cell=(3.0, 3.0))
     >>> obs = np.zeros((14, 14), bool); obs[5:9, 6] = True
     >>> z = net.steady_state(obs, target=(13, 0))     # minimisation landscape (4.2.1)
-    >>> z[13, 0] == z.min(), bool(np.all(z[obs] > 0))
+    >>> bool(z[13, 0] == z.min()), bool(np.all(z[obs] > 0))
     (True, True)
     """
 

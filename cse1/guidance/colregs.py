@@ -47,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cse1 import checks
+from cse1.checks import Params
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
 from cse1.physics.frames import wrap_angle
 from cse1.physics.vessel import LENGTH
@@ -104,7 +105,7 @@ def _check_float(name: str, value: float, *, positive: bool = False) -> float:
 
 
 @dataclass(frozen=True)
-class ColregsParams:
+class ColregsParams(Params):
     """Parameters of the encounter classification and the past-and-clear test.
 
     Parameters
@@ -529,7 +530,7 @@ class EncounterTracker:
 
 
 @dataclass(frozen=True)
-class RegionParams:
+class RegionParams(Params):
     """Shape of the adaptive avoidance regions (4.2.5).
 
     The thesis describes the regions in words only ("in a HO situation, it will cover an area

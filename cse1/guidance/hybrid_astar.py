@@ -74,12 +74,13 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from dataclasses import dataclass, fields, replace
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Literal
 
 import numpy as np
 
 from cse1 import checks
+from cse1.checks import Params
 from cse1.errors import InputError, NonFiniteError, ParameterError, ShapeError
 from cse1.physics.vessel import LENGTH, R_MIN, TURN_RADIUS
 
@@ -115,7 +116,7 @@ _positive = checks.positive
 
 
 @dataclass(frozen=True)
-class HybridAStarParams:
+class HybridAStarParams(Params):
     """Parameters of the hybrid A* search (defaults: the thesis' values where it gives them).
 
     Parameters
@@ -222,18 +223,6 @@ class HybridAStarParams:
     def heading_step(self) -> float:
         """Heading discretisation step 2 pi / heading_bins [rad]."""
         return _TWO_PI / self.heading_bins
-
-    def replace(self, **changes: Any) -> HybridAStarParams:
-        """A copy with some fields changed (validated like a new instance)."""
-        _check_fields(changes)
-        return replace(self, **changes)
-
-
-def _check_fields(changes: dict) -> None:
-    known = {f.name for f in fields(HybridAStarParams)}
-    for k in changes:
-        if k not in known:
-            raise ParameterError(f"unknown hybrid A* parameter {k!r}; known: {sorted(known)}")
 
 
 def straight_segment_length(cell: tuple[float, float]) -> float:
@@ -836,8 +825,8 @@ def plan(
     cell,
     start,
     goal,
-    primitives: str = "straight",
-    heuristic: str = "euclidean",
+    primitives: Literal["straight", "kinematic"] = "straight",
+    heuristic: Literal["euclidean", "neural"] = "euclidean",
     activity=None,
     params: HybridAStarParams | None = None,
     *,
@@ -888,161 +877,214 @@ def plan(
         Bad occupancy, cell, start, goal, activity or parameters.
     InputError
         Start or goal outside the map, or touching an obstructed cell (closed cells).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> occ = np.zeros((10, 10), dtype=bool); occ[4:6, 2:8] = True   # a wall across the map
+    >>> res = plan(occ, (3.0, 3.0), start=(3.0, 15.0, 0.0), goal=(27.0, 15.0))
+    >>> res.found, res.reason
+    (True, 'goal reached')
+    >>> bool(res.path_length > 24.0)     # round the wall, longer than the straight 24 m
+    True
     """
     t_start = time.perf_counter()
-    occ = checks.occupancy_grid(occupancy)
-    dX, dY = checks.cell_size(cell)
-    x0, y0, psi0 = checks.vector(start, 3, "start", "a pose (x North m, y East m, psi rad)")
-    gx, gy = checks.vector(goal, 2, "goal", "a point (x North m, y East m)")
-    if primitives not in ("straight", "kinematic"):
-        raise ParameterError(f"primitives must be 'straight' or 'kinematic', got {primitives!r}")
-    if heuristic not in ("euclidean", "neural"):
-        raise ParameterError(f"heuristic must be 'euclidean' or 'neural', got {heuristic!r}")
-    if params is None:
-        params = HybridAStarParams()
-    elif not isinstance(params, HybridAStarParams):
-        raise ParameterError(f"params must be a HybridAStarParams, got {type(params).__name__}")
-    if overrides:
-        params = params.replace(**overrides)
-    nx, ny = occ.shape
-    act = None
-    if heuristic == "neural":
+    problem = _Problem.checked(occupancy, cell, start, goal, primitives, heuristic, activity, params, overrides)
+    search = _Search(problem, record_tree)
+    search.run()
+    return search.result(time.perf_counter() - t_start)
+
+
+@dataclass(frozen=True, eq=False)
+class _Problem:
+    """The checked inputs of one search."""
+
+    occ: np.ndarray
+    cell: tuple[float, float]
+    start: tuple[float, float, float]
+    goal: tuple[float, float]
+    primitives: str
+    heuristic: str
+    act: list | None  # the clipped activity as nested lists (the neural heuristic), else None
+    params: HybridAStarParams
+    checker: _Checker
+
+    @classmethod
+    def checked(cls, occupancy, cell, start, goal, primitives, heuristic, activity, params, overrides) -> "_Problem":
+        occ = checks.occupancy_grid(occupancy)
+        dX, dY = checks.cell_size(cell)
+        x0, y0, psi0 = checks.vector(start, 3, "start", "a pose (x North m, y East m, psi rad)")
+        gx, gy = checks.vector(goal, 2, "goal", "a point (x North m, y East m)")
+        if primitives not in ("straight", "kinematic"):
+            raise ParameterError(f"primitives must be 'straight' or 'kinematic', got {primitives!r}")
+        if heuristic not in ("euclidean", "neural"):
+            raise ParameterError(f"heuristic must be 'euclidean' or 'neural', got {heuristic!r}")
+        if params is None:
+            params = HybridAStarParams()
+        elif not isinstance(params, HybridAStarParams):
+            raise ParameterError(f"params must be a HybridAStarParams, got {type(params).__name__}")
+        if overrides:
+            params = params.replace(**overrides)
+        act = _activity(activity, occ.shape, heuristic == "neural")
+        checker = _Checker(occ, (dX, dY), params.contact_tol)
+        nx, ny = occ.shape
+        Lx, Ly = nx * dX, ny * dY
+        for name, (px, py) in (("start", (x0, y0)), ("goal", (gx, gy))):
+            if not (0.0 <= px <= Lx and 0.0 <= py <= Ly):
+                raise InputError(
+                    f"{name} ({px!r}, {py!r}) m is outside the map [0, {Lx!r}] x [0, {Ly!r}] m "
+                    f"({nx} x {ny} cells of {dX!r} x {dY!r} m)"
+                )
+            hit = checker.point_blocked(px, py)
+            if hit is not None:
+                raise InputError(f"{name} ({px!r}, {py!r}) m lies in or on the obstructed cell {hit}")
+        return cls(occ, (dX, dY), (x0, y0, psi0), (gx, gy), primitives, heuristic, act, params, checker)
+
+
+def _activity(activity, shape: tuple[int, int], needed: bool) -> list | None:
+    """The neural activity clipped to [-1, 1] as nested lists when the heuristic needs it;
+    otherwise only its shape is checked (None)."""
+    if needed:
         if activity is None:
             raise InputError("heuristic='neural' needs the neural activity landscape: pass activity=z")
         z = np.asarray(activity, dtype=float)
-        if z.shape != occ.shape:
-            raise ShapeError(f"activity must have the occupancy's shape {occ.shape}, got {z.shape}")
+        if z.shape != shape:
+            raise ShapeError(f"activity must have the occupancy's shape {shape}, got {z.shape}")
         if not np.all(np.isfinite(z)):
             raise NonFiniteError("activity must be finite, found NaN or inf")
-        act = np.clip(z, -1.0, 1.0).tolist()
-    elif activity is not None:
+        return np.clip(z, -1.0, 1.0).tolist()
+    if activity is not None:
         z = np.asarray(activity, dtype=float)
-        if z.shape != occ.shape:
-            raise ShapeError(f"activity must have the occupancy's shape {occ.shape}, got {z.shape}")
+        if z.shape != shape:
+            raise ShapeError(f"activity must have the occupancy's shape {shape}, got {z.shape}")
+    return None
 
-    tol = params.contact_tol
-    checker = _Checker(occ, (dX, dY), tol)
-    Lx, Ly = nx * dX, ny * dY
-    for name, (px, py) in (("start", (x0, y0)), ("goal", (gx, gy))):
-        if not (0.0 <= px <= Lx and 0.0 <= py <= Ly):
-            raise InputError(
-                f"{name} ({px!r}, {py!r}) m is outside the map [0, {Lx!r}] x [0, {Ly!r}] m "
-                f"({nx} x {ny} cells of {dX!r} x {dY!r} m)"
+
+class _Search:
+    """One hybrid A* search: the nodes (parallel lists), OPEN (a heap), the closed set per cell
+    and heading bin; :meth:`run` expands, :meth:`children` makes a node's primitives,
+    :meth:`result` reads the path back."""
+
+    def __init__(self, problem: _Problem, record_tree: bool) -> None:
+        P = problem.params
+        self.problem, self.record_tree = problem, record_tree
+        (self.dX, self.dY), (self.nx, self.ny) = problem.cell, problem.occ.shape
+        self.gx, self.gy = problem.goal
+        self.r = P.goal_radius
+        self.lam = P.turn_penalty if problem.heuristic == "neural" else 0.0
+        self.bins, self.hstep, self.beta = P.heading_bins, P.heading_step, P.beta
+        dX, dY = self.dX, self.dY
+        self.d_seg = P.segment_length if P.segment_length is not None else math.sqrt(dX * dX + dY * dY + 1e-5)
+        if self.d_seg <= math.hypot(dX, dY):
+            raise ParameterError(
+                f"segment_length {self.d_seg!r} m must exceed the cell diagonal {math.hypot(dX, dY)!r} m so that "
+                "a straight primitive always leaves its cell (4.2.7)"
             )
-        hit = checker.point_blocked(px, py)
-        if hit is not None:
-            raise InputError(f"{name} ({px!r}, {py!r}) m lies in or on the obstructed cell {hit}")
+        self.kappa_turn = 1.0 / P.turn_radius
+        self.margin = P.exit_margin
+        exact = P.collision == "exact"
+        self.collides = problem.checker.collides if exact else problem.checker.collides_thesis
+        self.check_chords = P.check_chords and exact
+        self.straight = problem.primitives == "straight"
+        x0, y0, psi0 = problem.start
+        i0, j0 = self.cell_of(x0, y0)
+        start_key = (i0 * self.ny + j0) * self.bins + round(psi0 / self.hstep) % self.bins
+        self.X, self.Y, self.PSI, self.G = [x0], [y0], [psi0], [0.0]
+        self.PARENT, self.PRIM, self.KEY = [-1], [None], [start_key]
+        self.tree: list[tuple[float, float, float, float, float]] = []
+        self.best: dict[int, int] = {start_key: 0}
+        self.closed = bytearray(self.nx * self.ny * self.bins)
+        self.start_is_goal = math.hypot(self.gx - x0, self.gy - y0) <= self.r
+        if self.start_is_goal:
+            self.KEY[0] = -1
+        self.heap: list[tuple[float, int, int]] = [(self.h_of(x0, y0, psi0, i0, j0), 0, 0)]
+        self.counter = self.expanded = self.generated = 0
+        self.found_node, self.reason = -1, "open set exhausted"
+        if P.connectivity_check and not self.start_is_goal and not _free_component_reaches(
+            problem.occ, problem.cell, (x0, y0), problem.goal, self.r
+        ):
+            self.heap.clear()
+            self.reason = "goal not connected to start"
 
-    r = params.goal_radius
-    lam = params.turn_penalty if heuristic == "neural" else 0.0
-    bins, hstep = params.heading_bins, params.heading_step
-    beta = params.beta
-    d_seg = params.segment_length if params.segment_length is not None else math.sqrt(dX * dX + dY * dY + 1e-5)
-    if d_seg <= math.hypot(dX, dY):
-        raise ParameterError(
-            f"segment_length {d_seg!r} m must exceed the cell diagonal {math.hypot(dX, dY)!r} m so that "
-            "a straight primitive always leaves its cell (4.2.7)"
-        )
-    kappa_turn = 1.0 / params.turn_radius
-    margin = params.exit_margin
-    half_margin = 0.5 * margin
-    exact = params.collision == "exact"
-    collides = checker.collides if exact else checker.collides_thesis
-    check_chords = params.check_chords and exact
-    goal = (gx, gy)
-
-    def h_of(x: float, y: float, psi: float, i: int, j: int) -> float:
+    def h_of(self, x: float, y: float, psi: float, i: int, j: int) -> float:
         """The heuristic at a node in cell (i, j): (4.1.9) minus r, or the neural variant inlined."""
-        dxg, dyg = gx - x, gy - y
+        dxg, dyg = self.gx - x, self.gy - y
         d = math.hypot(dxg, dyg)
+        r = self.r
         e = d - r if d > r else 0.0
+        act = self.problem.act
         if act is None:
             return e
         h = 0.5 * (1.0 + act[i][j]) * e  # act is clipped to [-1, 1]
-        if lam > 0.0 and d > r:  # + lambda * turn_lower_bound (inlined)
+        if self.lam > 0.0 and d > r:  # + lambda * turn_lower_bound (inlined)
             alpha = abs((math.atan2(dyg, dxg) - psi + math.pi) % _TWO_PI - math.pi) - math.asin(r / d)
             if alpha > 0.0:
-                h += lam * alpha
+                h += self.lam * alpha
         return h
 
-    def cell_of(x: float, y: float) -> tuple[int, int]:
-        i = math.floor(x / dX)
-        j = math.floor(y / dY)
+    def cell_of(self, x: float, y: float) -> tuple[int, int]:
+        nx, ny = self.nx, self.ny
+        i = math.floor(x / self.dX)
+        j = math.floor(y / self.dY)
         return (0 if i < 0 else nx - 1 if i >= nx else i), (0 if j < 0 else ny - 1 if j >= ny else j)
 
-    # node storage (parallel lists)
-    i0, j0 = cell_of(x0, y0)
-    start_key = (i0 * ny + j0) * bins + round(psi0 / hstep) % bins
-    X, Y, PSI, G, PARENT, PRIM, KEY = [x0], [y0], [psi0], [0.0], [-1], [None], [start_key]
-    tree: list[tuple[float, float, float, float, float]] = []
-    best: dict[int, int] = {start_key: 0}
-    closed = bytearray(nx * ny * bins)
-    heap: list[tuple[float, int, int]] = []
-    counter = 0
-    start_is_goal = math.hypot(gx - x0, gy - y0) <= r
-    if start_is_goal:
-        KEY[0] = -1
-    heapq.heappush(heap, (h_of(x0, y0, psi0, i0, j0), counter, 0))
-    expanded = generated = 0
-    found_node = -1
-    reason = "open set exhausted"
-
-    if params.connectivity_check and not start_is_goal and not _free_component_reaches(
-        occ, (dX, dY), (x0, y0), goal, r
-    ):
-        heap.clear()
-        reason = "goal not connected to start"
-
-    straight = primitives == "straight"
-    deltas = (-beta, 0.0, beta)
-    kappas = (-kappa_turn, 0.0, kappa_turn)
-    shot_range = d_seg
-    goal_shot = params.goal_shot
-    max_exp = params.max_expansions
-    pop, push = heapq.heappop, heapq.heappush
-
-    while heap:
-        _, _, n = pop(heap)
-        key = KEY[n]
-        if key < 0:  # within the acceptance radius (Algorithm 4.1.1, line 3)
-            found_node = n
-            reason = "goal reached"
-            break
-        if closed[key] or best[key] != n:
-            continue  # stale entry: superseded by a cheaper node in the same cell and heading
-        if expanded >= max_exp:
-            reason = "max expansions reached"
-            break
-        closed[key] = 1
-        expanded += 1
-        xn, yn, psin, gn = X[n], Y[n], PSI[n], G[n]
-        # children: (heading along / at the start, kappa, length, turn, end heading, ends on goal)
-        children: list[tuple[float, float, float, float, float, bool]] = []
-        if straight:
-            for dl in deltas:
+    def children(self, xn: float, yn: float, psin: float) -> list[tuple[float, float, float, float, float, bool]]:
+        """A node's primitives: (heading at the start, kappa, length, turn, end heading, ends on
+        the goal) — the three straight ones or arcs to the cell exit, plus the goal shot."""
+        out: list[tuple[float, float, float, float, float, bool]] = []
+        beta, kappa_turn = self.beta, self.kappa_turn
+        if self.straight:
+            for dl in (-beta, 0.0, beta):
                 psic = psin + dl
-                children.append((psic, 0.0, d_seg, abs(dl), psic, False))
+                out.append((psic, 0.0, self.d_seg, abs(dl), psic, False))
         else:
-            for kap in kappas:
-                length = _exit_length(xn, yn, psin, kap, dX, dY, half_margin)
+            for kap in (-kappa_turn, 0.0, kappa_turn):
+                length = _exit_length(xn, yn, psin, kap, self.dX, self.dY, 0.5 * self.margin)
                 if length == math.inf:
                     continue  # a turn circle inside the cell never reaches a neighbour
-                length += margin
-                children.append((psin, kap, length, abs(kap) * length, psin + kap * length, False))
-        if goal_shot:
-            dxg, dyg = gx - xn, gy - yn
+                length += self.margin
+                out.append((psin, kap, length, abs(kap) * length, psin + kap * length, False))
+        if self.problem.params.goal_shot:
+            dxg, dyg = self.gx - xn, self.gy - yn
             dist = math.hypot(dxg, dyg)
-            if r < dist <= shot_range:
+            if self.r < dist <= self.d_seg:
                 alpha = _wrap(math.atan2(dyg, dxg) - psin)
-                if straight:
+                if self.straight:
                     if abs(alpha) <= beta * (1.0 + 1e-12):
-                        children.append((psin + alpha, 0.0, dist, abs(alpha), psin + alpha, True))
+                        out.append((psin + alpha, 0.0, dist, abs(alpha), psin + alpha, True))
                 elif abs(alpha) < 0.5 * math.pi:
                     kap = 2.0 * math.sin(alpha) / dist
                     if abs(kap) <= kappa_turn * (1.0 + 1e-12):
                         length = dist if alpha == 0.0 else dist * alpha / math.sin(alpha)
-                        children.append((psin, kap, length, 2.0 * abs(alpha), psin + 2.0 * alpha, True))
-        for p0, kap, length, turn, psic, on_goal in children:
+                        out.append((psin, kap, length, 2.0 * abs(alpha), psin + 2.0 * alpha, True))
+        return out
+
+    def run(self) -> None:
+        """Expand the cheapest node until a terminal one is popped (Algorithm 4.1.1)."""
+        heap, KEY, best, closed = self.heap, self.KEY, self.best, self.closed
+        max_exp = self.problem.params.max_expansions
+        pop = heapq.heappop
+        while heap:
+            _, _, n = pop(heap)
+            key = KEY[n]
+            if key < 0:  # within the acceptance radius (Algorithm 4.1.1, line 3)
+                self.found_node, self.reason = n, "goal reached"
+                break
+            if closed[key] or best[key] != n:
+                continue  # stale entry: superseded by a cheaper node in the same cell and heading
+            if self.expanded >= max_exp:
+                self.reason = "max expansions reached"
+                break
+            closed[key] = 1
+            self.expanded += 1
+            self.expand(n)
+
+    def expand(self, n: int) -> None:
+        """Push node n's children that are new or cheaper and collision free."""
+        X, Y, PSI, G, KEY, best, closed = self.X, self.Y, self.PSI, self.G, self.KEY, self.best, self.closed
+        gx, gy, r, lam, ny, bins, hstep = self.gx, self.gy, self.r, self.lam, self.ny, self.bins, self.hstep
+        xn, yn, psin, gn = X[n], Y[n], PSI[n], G[n]
+        for p0, kap, length, turn, psic, on_goal in self.children(xn, yn, psin):
             if on_goal:
                 xc, yc = gx, gy
             elif kap == 0.0:
@@ -1054,69 +1096,58 @@ def plan(
                 kc = -1  # terminal: kept apart from the cell-and-heading slots
                 ic = jc = 0
             else:
-                ic, jc = cell_of(xc, yc)
+                ic, jc = self.cell_of(xc, yc)
                 kc = (ic * ny + jc) * bins + round(psic / hstep) % bins
                 if closed[kc]:
                     continue
                 old = best.get(kc)
                 if old is not None and G[old] <= gc:
                     continue
-            if collides(xn, yn, p0, kap, length, (xc, yc) if check_chords and kap != 0.0 else None):
+            if self.collides(xn, yn, p0, kap, length, (xc, yc) if self.check_chords and kap != 0.0 else None):
                 continue
             m = len(X)
             X.append(xc)
             Y.append(yc)
             PSI.append(psic)
             G.append(gc)
-            PARENT.append(n)
-            PRIM.append((xn, yn, p0, kap, length, turn))
+            self.PARENT.append(n)
+            self.PRIM.append((xn, yn, p0, kap, length, turn))
             KEY.append(kc)
             if kc >= 0:
                 best[kc] = m
-            generated += 1
-            if record_tree:
-                tree.append((xn, yn, p0, kap, length))
-            counter += 1
-            push(heap, (gc if kc < 0 else gc + h_of(xc, yc, psic, ic, jc), counter, m))
+            self.generated += 1
+            if self.record_tree:
+                self.tree.append((xn, yn, p0, kap, length))
+            self.counter += 1
+            heapq.heappush(self.heap, (gc if kc < 0 else gc + self.h_of(xc, yc, psic, ic, jc), self.counter, m))
 
-    if found_node < 0 and start_is_goal:
-        found_node = 0
-        reason = "goal reached"
-    chain = []
-    n = found_node
-    while n >= 0:
-        chain.append(n)
-        n = PARENT[n]
-    chain.reverse()
-    if found_node < 0:
-        chain = [0]
-    wps = np.array([[X[k], Y[k]] for k in chain], dtype=float)
-    heads = np.array([PSI[k] for k in chain], dtype=float)
-    prims = np.array([PRIM[k][:5] for k in chain[1:]], dtype=float).reshape(-1, 5)
-    turns = float(sum(PRIM[k][5] for k in chain[1:]))
-    length = float(prims[:, 4].sum()) if prims.size else 0.0
-    poly = float(np.sum(np.hypot(*np.diff(wps, axis=0).T))) if wps.shape[0] > 1 else 0.0
-    for arr in (wps, heads, prims):
-        arr.setflags(write=False)
-    tree_arr = np.array(tree, dtype=float).reshape(-1, 5)
-    tree_arr.setflags(write=False)
-    return PlanResult(
-        found=found_node >= 0,
-        reason=reason,
-        waypoints=wps,
-        headings=heads,
-        primitives=prims,
-        search_tree=tree_arr,
-        expanded=expanded,
-        generated=generated,
-        path_length=length,
-        polyline_length=poly,
-        accumulated_turns=turns,
-        computation_time=time.perf_counter() - t_start,
-        cost=float(G[found_node]) if found_node >= 0 else math.inf,
-        start=(x0, y0, psi0),
-        goal=goal,
-        primitives_kind=primitives,
-        heuristic=heuristic,
-        params=params,
-    )
+    def result(self, elapsed: float) -> PlanResult:
+        """The path read back from the goal node (or the start alone), with its KPIs."""
+        if self.found_node < 0 and self.start_is_goal:
+            self.found_node, self.reason = 0, "goal reached"
+        found, X, Y, PSI, PRIM = self.found_node, self.X, self.Y, self.PSI, self.PRIM
+        chain = []
+        n = found
+        while n >= 0:
+            chain.append(n)
+            n = self.PARENT[n]
+        chain.reverse()
+        if found < 0:
+            chain = [0]
+        wps = np.array([[X[k], Y[k]] for k in chain], dtype=float)
+        heads = np.array([PSI[k] for k in chain], dtype=float)
+        prims = np.array([PRIM[k][:5] for k in chain[1:]], dtype=float).reshape(-1, 5)
+        turns = float(sum(PRIM[k][5] for k in chain[1:]))
+        length = float(prims[:, 4].sum()) if prims.size else 0.0
+        poly = float(np.sum(np.hypot(*np.diff(wps, axis=0).T))) if wps.shape[0] > 1 else 0.0
+        tree_arr = np.array(self.tree, dtype=float).reshape(-1, 5)
+        for arr in (wps, heads, prims, tree_arr):
+            arr.setflags(write=False)
+        p = self.problem
+        return PlanResult(
+            found=found >= 0, reason=self.reason, waypoints=wps, headings=heads, primitives=prims,
+            search_tree=tree_arr, expanded=self.expanded, generated=self.generated, path_length=length,
+            polyline_length=poly, accumulated_turns=turns, computation_time=elapsed,
+            cost=float(self.G[found]) if found >= 0 else math.inf, start=p.start, goal=p.goal,
+            primitives_kind=p.primitives, heuristic=p.heuristic, params=p.params,
+        )

@@ -55,6 +55,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from cse1 import checks
+from cse1.checks import Params
 from cse1.errors import InputError, NonFiniteError, ParameterError, ShapeError
 
 __all__ = [
@@ -87,7 +88,7 @@ def _wrap(a: float) -> float:
 
 
 @dataclass(frozen=True)
-class LOSParams:
+class LOSParams(Params):
     """Parameters of the LOS guidance (thesis 5.4).
 
     Parameters

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from cse1 import checks
+from cse1.checks import Params
 from cse1.errors import InputError, NonFiniteError, ParameterError, ShapeError
 from cse1.guidance.avoidance import Duty, ManoeuvreParams, choose_manoeuvre, holds, predict
 from cse1.guidance.binn import BINN, BINNParams
@@ -80,7 +81,7 @@ def _with_region(rules) -> tuple:
 
 
 @dataclass(frozen=True)
-class PlannerParams:
+class PlannerParams(Params):
     """Parameters of the receding-horizon planner.
 
     Parameters
@@ -205,10 +206,6 @@ class PlannerParams:
             object.__setattr__(self, "astar", HybridAStarParams(goal_radius=self.acceptance, contact_tol=HULL_MARGIN))
         elif not isinstance(self.astar, HybridAStarParams):
             raise ParameterError(f"PlannerParams.astar must be a HybridAStarParams, got {self.astar!r}")
-
-    def replace(self, **changes) -> "PlannerParams":
-        """A copy with some fields changed (validated like a new instance)."""
-        return replace(self, **changes)
 
 
 @dataclass(frozen=True, eq=False)

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cse1 import checks
+from cse1.checks import Params
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
 from cse1.physics.design_model import DesignModel
 from cse1.physics.frames import wrap_angle
@@ -56,7 +57,7 @@ _ZERO3.setflags(write=False)
 
 
 @dataclass(frozen=True, eq=False)
-class ObserverGains:
+class ObserverGains(Params):
     """Injection gains L1 [1/s], L2 [N/m, N/m, N m/rad], L3 [N/(m s), ..] of (5.1.1).
 
     Defaults: L1 = diag(1, 1, 5), L2 = diag(4, 6, 8), L3 = 0.3 L1 L2 = diag(1.2, 1.8, 12):

@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 
 from cse1 import checks
+from cse1.checks import Params
 from cse1.errors import NonFiniteError, ParameterError, ShapeError, SimulationDivergedError
 from cse1.physics.vessel import TURN_RADIUS
 
@@ -60,7 +61,7 @@ _SERIES = 0.05  # |z| below which phi1(z) = (e^z - 1)/z is summed as a series
 
 
 @dataclass(frozen=True)
-class KinematicParams:
+class KinematicParams(Params):
     """Limits and gains of :class:`KinematicVessel`.
 
     Parameters

@@ -47,6 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cse1.checks import Params
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
 
 __all__ = [
@@ -84,7 +85,7 @@ BEAM = 0.248
 
 
 @dataclass(frozen=True)
-class VesselParams:
+class VesselParams(Params):
     """Rigid-body, added-mass and damping coefficients of CSEI.
 
     Defaults are Tables A.1 (rigid body and added mass) and A.2 (damping) of the thesis,
@@ -187,10 +188,6 @@ class VesselParams:
         values = {"m": 14.79, "N_vv": -0.2088}
         values.update(overrides)
         return cls(**values)
-
-    def replace(self, **changes: float) -> "VesselParams":
-        """A copy with some fields changed (validated like a new instance)."""
-        return dataclasses.replace(self, **changes)
 
 
 def as_floats(value, n: int, name: str) -> list[float]:

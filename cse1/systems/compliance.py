@@ -25,6 +25,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from cse1 import checks
+from cse1.checks import Params
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
 from cse1.physics.frames import wrap_angle
 from cse1.physics.vessel import LENGTH
@@ -63,7 +64,7 @@ _APPLIES = {
 
 
 @dataclass(frozen=True)
-class ComplianceParams:
+class ComplianceParams(Params):
     """Thresholds of the compliance tests (reasons in ``docs/compliance.md``).
 
     Distances scale with the CSEI length L = 1.105 m; angles and fractions are scale-free
@@ -161,10 +162,6 @@ class ComplianceParams:
         if self.overtaking_sector + self.doubt_margin >= math.pi:
             raise ParameterError(f"ComplianceParams.overtaking_sector + doubt_margin must be < pi, got "
                                  f"{self.overtaking_sector!r} + {self.doubt_margin!r}")
-
-    def replace(self, **changes) -> "ComplianceParams":
-        """A copy with some fields changed (validated like a new instance)."""
-        return replace(self, **changes)
 
 
 # ----------------------------------------------------------------------------------------------

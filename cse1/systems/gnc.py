@@ -27,13 +27,13 @@ scipy). :func:`compare_generators` runs a scenario with several and tabulates th
 from __future__ import annotations
 
 import math
-import sys
 import time as _time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from cse1 import checks
+from cse1.checks import Params
 from cse1.control.allocation import Allocator
 from cse1.control.backstepping import ManeuveringController
 from cse1.errors import Cse1Error, ParameterError
@@ -44,12 +44,13 @@ from cse1.physics.design_model import DesignModel
 from cse1.physics.frames import wrap_angle
 from cse1.physics.vessel import R_MIN
 from cse1.systems.pathfollow import PathFollowParams, speed_function
+from cse1.systems.runner import ScenarioLoop
 
 #: Length [m] of the straight leg the loop builds to steer a heading (evade, stand on, give way):
 #: a minute at the cruise speed, rebuilt when the heading changes or the leg runs out.
 HEADING_LEG = 12.0
 
-__all__ = ["GENERATORS", "GNCParams", "GNCLog", "compare_generators", "deviation_kpis", "run_gnc"]
+__all__ = ["GENERATORS", "GNCParams", "GNCLog", "GNCLoop", "compare_generators", "deviation_kpis", "run_gnc"]
 
 #: Path generators by name -> :class:`cse1.guidance.bezier.BezierParams` ``method``.
 GENERATORS = {"pragmatic": "pragmatic", "optimal": "brute", "slsqp": "slsqp"}
@@ -95,7 +96,7 @@ def deviation_kpis(p, p_d, following) -> tuple[float, float]:
 
 
 @dataclass(frozen=True)
-class GNCParams:
+class GNCParams(Params):
     """Settings of :func:`run_gnc` (defaults: the thesis' 6.5 set-up where it gives one).
 
     Parameters
@@ -151,7 +152,10 @@ class GNCParams:
     planner: PlannerParams | None = None
 
     def __post_init__(self) -> None:
-        b = np.asarray(self.bias, dtype=float)
+        try:
+            b = np.asarray(self.bias, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(f"GNCParams.bias must be 3 finite numbers, got {self.bias!r}") from None
         if b.shape != (3,) or not np.all(np.isfinite(b)):
             raise ParameterError(f"GNCParams.bias must be 3 finite numbers, got {self.bias!r}")
         object.__setattr__(self, "bias", tuple(float(v) for v in b))
@@ -183,10 +187,6 @@ class GNCParams:
         except (TypeError, ValueError):
             raise ParameterError(f"GNCParams.dropouts must be (t_start, t_end) pairs, got {self.dropouts!r}") from None
         object.__setattr__(self, "dropouts", drop)
-
-    def replace(self, **changes) -> "GNCParams":
-        """A copy with some fields changed (validated like a new instance)."""
-        return replace(self, **changes)
 
 
 @dataclass(frozen=True, eq=False)
@@ -484,194 +484,247 @@ def run_gnc(scenario, *, params: GNCParams | None = None, seed: int | None = Non
     Returns
     -------
     GNCLog
+
+    Examples
+    --------
+    >>> log = run_gnc("gnc_crossing", T_max=1.0)       # the first second of 6.5's transit
+    >>> len(log.t), log.kpis()["reached"]              # 100 Hz: 101 samples; the target is 60 m off
+    (101, False)
     """
-    from cse1.physics.sim import Simulator
-    from cse1.systems.runner import _check_deadline, _deadline, make_run_log
-    from cse1.systems.scenarios import Scenario, load
+    return GNCLoop(scenario, params=params, seed=seed, T_max=T_max, wall_timeout=wall_timeout).run(progress)
 
-    wall0 = _time.perf_counter()
-    if isinstance(scenario, str):
-        scenario = load(scenario)
-    if not isinstance(scenario, Scenario):
-        raise ParameterError(f"scenario must be a Scenario or a name, got {type(scenario).__name__}")
-    G = GNCParams() if params is None else params
-    if not isinstance(G, GNCParams):
-        raise ParameterError(f"params must be a GNCParams, got {type(G).__name__}")
-    if seed is not None:
-        scenario = scenario.replace(seed=seed)
-    h = scenario.h
-    F = G.follow
-    bez = F.bezier.replace(method=GENERATORS[G.generator], min_leg=max(F.bezier.min_leg, G.min_leg))
-    planner_params = _planner_params(scenario, G)
-    world = scenario.world()
-    rhp = RecedingHorizonPlanner(scenario.obstacles, scenario.cell, scenario.goal, planner_params)
-    sim = Simulator(dt=h, current=G.current)
-    sim.reset(eta=scenario.start, nu=(scenario.start_speed, 0.0, 0.0))
-    alloc = Allocator(limits=sim.limits, params=F.allocation)
-    sens = GNSSCompass(G.sigma_position, G.sigma_heading, G.measurement_rate, dropouts=G.dropouts, seed=scenario.seed)
-    obs = PassiveObserver(gains=G.observer, eta0=scenario.start, check=False)  # checked by GNCParams
-    obs.nu_hat[0] = scenario.start_speed  # underway at t = 0 (Scenario.start_speed)
-    bias = np.array(G.bias)
-    model = DesignModel.from_vessel(U=F.design_speed)
-    T_end = scenario.T_max if T_max is None else checks.positive(T_max, "T_max", "s")
-    deadline = _deadline(wall0, wall_timeout)
-    check_every = max(1, round(1.0 / h))
-    every = max(1, round(G.update_interval / h))
-    n_max = int(math.ceil(T_end / h - 1e-9)) + 1
-    n_ts = len(scenario.ships)
 
-    T = np.empty(n_max)
-    ETA, NU, EH, NH, BH, Y, ED, TAU, TAUA = (np.empty((n_max, 3)) for _ in range(9))
-    U = np.empty((n_max, sim.limits.ctrlrange().shape[0]))
-    PSI_D, U_D, S = np.empty(n_max), np.empty(n_max), np.empty(n_max)
-    PIDX = np.empty(n_max, dtype=int)
-    MODE = np.empty(n_max, dtype=object)
-    TS = np.empty((n_max, n_ts, 3))
-    RULES = np.empty((n_max, n_ts), dtype=object)
-    plans = []
-    paths: list = []
-    build_times: list[float] = []
-    ctl: ManeuveringController | None = None
-    ctl_mode = ""  # what the current controller was built for: "path", a heading mode or "dp"
-    ctl_heading = math.nan  # the heading of a heading mode's leg
-    pidx = -1  # index in paths of the controller's path
-    out = None
-    tau_applied = np.zeros(3)
-    times = dict.fromkeys(BLOCKS, 0.0)
-    nan3 = np.full(3, np.nan)
-    t_start_path = 0.0
-    last_print = -math.inf
-    perf = _time.perf_counter
-    B_e = sim.thrust_matrix  # what the actuators give, as MuJoCo has them: tau = B_e u
+class _Record:
+    """The time series of one GNC run, preallocated for ``n`` steps."""
 
-    def new_controller(path: BezierPath, speed_fn, s0: float = 0.0) -> ManeuveringController:
-        return ManeuveringController(path, speed_fn, model=model, gains=F.gains, s0=s0, s_max=path.s_max)
+    def __init__(self, n: int, n_ts: int, n_u: int) -> None:
+        self.T = np.empty(n)
+        self.ETA, self.NU, self.EH, self.NH, self.BH, self.Y, self.ED, self.TAU, self.TAUA = (
+            np.empty((n, 3)) for _ in range(9))
+        self.U = np.empty((n, n_u))
+        self.PSI_D, self.U_D, self.S = np.empty(n), np.empty(n), np.empty(n)
+        self.PIDX = np.empty(n, dtype=int)
+        self.MODE = np.empty(n, dtype=object)
+        self.TS = np.empty((n, n_ts, 3))
+        self.RULES = np.empty((n, n_ts), dtype=object)
 
-    def hold_speed(s, t):
-        return 0.0, 0.0, 0.0
 
-    def follow_params(ramp: float, arrival: float) -> PathFollowParams:
-        return PathFollowParams(speed=F.speed, ramp_time=ramp, dt=h, gains=F.gains, bezier=bez,
+class GNCLoop(ScenarioLoop):
+    """The full GNC loop of one scenario on MuJoCo, each block at its own rate.
+
+    :meth:`step` advances one physics step h: measurements and the observer (every step), the
+    planner (every ``update_interval``), the path generator (when the planner's output asks for
+    a new path), the controller and the allocation (every step), then the physics and the
+    world. The guidance mode the controller follows is explicit state: ``mode`` is "" (no
+    controller yet), "path", a heading mode of the planner ("evade", "stand_on", ...) or "dp"
+    (holding the path's closest point). :meth:`run` steps until the target is reached or
+    ``T_max``, and returns the :class:`GNCLog`. The skeleton is :class:`cse1.systems.runner.ScenarioLoop`'s.
+
+    Parameters are those of :func:`run_gnc`.
+    """
+
+    def __init__(self, scenario, *, params: GNCParams | None = None, seed: int | None = None,
+                 T_max: float | None = None, wall_timeout: float | None = None) -> None:
+        from cse1.physics.sim import Simulator
+
+        G = GNCParams() if params is None else params
+        if not isinstance(G, GNCParams):
+            raise ParameterError(f"params must be a GNCParams, got {type(G).__name__}")
+        scenario = self._start(scenario, seed, T_max, wall_timeout)
+        self.params = G
+        F = G.follow
+        self.bez = F.bezier.replace(method=GENERATORS[G.generator], min_leg=max(F.bezier.min_leg, G.min_leg))
+        self.planner_params = _planner_params(scenario, G)
+        self.world = scenario.world()
+        self.planner = RecedingHorizonPlanner(scenario.obstacles, scenario.cell, scenario.goal, self.planner_params)
+        self.sim = sim = Simulator(dt=self.h, current=G.current)
+        sim.reset(eta=scenario.start, nu=(scenario.start_speed, 0.0, 0.0))
+        self.alloc = Allocator(limits=sim.limits, params=F.allocation)
+        self.sensors = GNSSCompass(G.sigma_position, G.sigma_heading, G.measurement_rate, dropouts=G.dropouts,
+                                   seed=scenario.seed)
+        self.observer = PassiveObserver(gains=G.observer, eta0=scenario.start, check=False)  # checked by GNCParams
+        self.observer.nu_hat[0] = scenario.start_speed  # underway at t = 0 (Scenario.start_speed)
+        self.bias = np.array(G.bias)
+        self.model = DesignModel.from_vessel(U=F.design_speed)
+        self.every = max(1, round(G.update_interval / self.h))
+        self.rec = _Record(self.n_max, len(scenario.ships), sim.limits.ctrlrange().shape[0])
+        self.B_e = sim.thrust_matrix  # what the actuators give, as MuJoCo has them: tau = B_e u
+        self.underway = scenario.start_speed > 0.0  # no speed ramp on the first path
+        # the guidance state the controller follows
+        self.ctl: ManeuveringController | None = None
+        self.mode = ""  # "", "path", a heading mode or "dp"
+        self.heading = math.nan  # the heading of a heading mode's leg
+        self.pidx = -1  # index in paths of the controller's path
+        self.t_start_path = 0.0
+        self.paths: list = []
+        self.build_times: list[float] = []
+        self.tau_applied = np.zeros(3)
+        self.times = dict.fromkeys(BLOCKS, 0.0)
+        self._u = self._c5 = None  # the thrust of this step, when its allocation ended
+
+    # -- the blocks ------------------------------------------------------------------------------
+    def _observe(self, t: float, eta: np.ndarray):
+        y = self.sensors.measure(t, eta)
+        self.observer.update(y, self.tau_applied, self.h)
+        o = self.observer
+        return y, o.eta_hat.copy(), o.nu_hat.copy(), o.b_hat.copy()
+
+    def _plan(self, t: float, eh: np.ndarray, nh: np.ndarray, ships) -> None:
+        c, s_ = math.cos(eh[2]), math.sin(eh[2])
+        v_ne = (c * nh[0] - s_ * nh[1], s_ * nh[0] + c * nh[1])
+        self.out = self.planner.update(t, eh, v_ne, ships, self.world.velocities())
+        self.plans.append(self.out)
+
+    def _new_controller(self, path: BezierPath, speed_fn, s0: float = 0.0) -> ManeuveringController:
+        F = self.params.follow
+        return ManeuveringController(path, speed_fn, model=self.model, gains=F.gains, s0=s0, s_max=path.s_max)
+
+    def _follow_params(self, ramp: float, arrival: float) -> PathFollowParams:
+        F = self.params.follow
+        return PathFollowParams(speed=F.speed, ramp_time=ramp, dt=self.h, gains=F.gains, bezier=self.bez,
                                 allocation=F.allocation, arrival=arrival)
 
-    underway = scenario.start_speed > 0.0  # no speed ramp on the first path
-    k = 0
-    try:
-        while True:
-            t = k * h
-            eta, nu = sim.eta, sim.nu
-            c0 = perf()
-            y = sens.measure(t, eta)
-            obs.update(y, tau_applied, h)
-            eh, nh, bh = obs.eta_hat.copy(), obs.nu_hat.copy(), obs.b_hat.copy()
-            c1 = perf()
-            times["observer"] += c1 - c0
-            ships = world.target_ships()
-            if k % every == 0:
-                c, s_ = math.cos(eh[2]), math.sin(eh[2])
-                v_ne = (c * nh[0] - s_ * nh[1], s_ * nh[0] + c * nh[1])
-                out = rhp.update(t, eh, v_ne, ships, world.velocities())
-                plans.append(out)
-                c2 = perf()
-                times["planner"] += c2 - c1
-                if out.mode == "path" and (ctl is None or ctl_mode != "path"
-                                           or (out.replanned and "kept" not in out.reason)):
-                    wps = np.vstack([eh[:2][None, :], out.waypoints])
-                    try:
-                        path = BezierPath.from_waypoints(wps, float(eh[2]), bez, on_infeasible="relax")
-                    except Cse1Error:  # degenerate (e.g. a WP on top of the boat): keep the old path
-                        path = None
-                    if path is not None:
-                        t_start_path = t
-                        ctl = new_controller(path, speed_function(path, follow_params(0.0 if paths or underway else F.ramp_time,
-                                                                                      F.arrival)))
-                        ctl_mode = "path"
-                        paths.append((t, path, "path"))
-                        pidx = len(paths) - 1
-                elif (out.mode in HEADING_MODES and out.heading is not None and out.speed > 0.0
-                      and (ctl_mode != out.mode or abs(float(wrap_angle(out.heading - ctl_heading))) > 0.02
-                           or ctl.s > ctl.path.s_max - 0.25)):
-                    # steer the heading: a turn to it and a straight leg along it, rebuilt when it
-                    # changes or runs out
-                    wps = heading_leg(eh[:2], float(eh[2]), float(out.heading), G.heading_radius,
-                                    min_chord=bez.min_leg)
-                    path = BezierPath.from_waypoints(wps, float(eh[2]), bez, on_infeasible="relax")
-                    t_start_path = t
-                    # at the cruise speed, without the path's curvature cap: a manoeuvre by the
-                    # rules alters the course, not the speed (17(a)(i), 8(b))
-                    fp = follow_params(0.0, 1.0)
-                    ctl = new_controller(path, path.speed_profile(fp.u_ref, fp.u_ref_dot))
-                    ctl_mode, ctl_heading = out.mode, float(out.heading)
-                    paths.append((t, path, out.mode))
-                    pidx = len(paths) - 1
-                elif ((out.mode in ("dp", "done") or (out.mode in HEADING_MODES and out.speed == 0.0))
-                      and ctl is not None and ctl_mode != "dp"):
-                    ctl = new_controller(ctl.path, hold_speed, s0=ctl.s)
-                    ctl_mode = "dp"
-                dt_gen = perf() - c2
-                times["generator"] += dt_gen
-                if ctl is not None and ctl_mode != "dp" and paths and paths[-1][0] == t:
-                    build_times.append(dt_gen)
-            c3 = perf()
-            if ctl is None:
-                tau = np.zeros(3)
-                s_now = math.nan
-            else:
-                s_now = ctl.s
-                tau = ctl.update(eh, nh, t - t_start_path, h, bh)
-            c4 = perf()
-            a = alloc(tau)
-            c5 = perf()
-            times["controller"] += c4 - c3
-            times["allocation"] += c5 - c4
-            T[k], ETA[k], NU[k], EH[k], NH[k], BH[k] = t, eta, nu, eh, nh, bh
-            Y[k] = nan3 if y is None else y
-            ED[k] = nan3 if ctl is None else ctl.reference
-            S[k] = s_now
-            PIDX[k] = pidx
-            TAU[k], TAUA[k], U[k] = tau, a.tau_achieved, a.u
-            MODE[k] = out.mode
-            if ctl is not None and ctl.last is not None:
-                PSI_D[k] = ED[k, 2]
-                U_D[k] = ctl.last.s_dot * math.hypot(ctl.reference_s[0], ctl.reference_s[1])
-            else:
-                PSI_D[k], U_D[k] = eh[2], 0.0
-            for m, sh in enumerate(ships):
-                TS[k, m] = (sh.x, sh.y, sh.psi)
-                RULES[k, m] = out.rules[m].value if m < len(out.rules) else "none"
-            if progress and t - last_print >= 10.0:
-                last_print = t
-                print(f"\r  GNC {scenario.name} [{G.generator}]: t = {t:6.1f} s, mode {out.mode:5s}, "
-                      f"paths {len(paths)}", end="", file=sys.stderr, flush=True)
-            if out.mode == "done" or k + 1 >= n_max:
-                break
-            if k % check_every == 0:
-                _check_deadline(deadline, wall_timeout, t)
-            cb, sb = math.cos(eta[2]), math.sin(eta[2])
-            tau_bias = np.array([cb * bias[0] + sb * bias[1], -sb * bias[0] + cb * bias[1], bias[2]])
-            sim.step(tau=tau_bias, u=a.u)
-            tau_applied = B_e @ a.u
-            world.step(h)
-            times["physics"] += perf() - c5
-            k += 1
-    finally:
-        sim.close()
-    if progress:
-        print(file=sys.stderr)
-    n = k + 1
-    cut = lambda a: a[:n]  # noqa: E731
-    MODE_s = cut(MODE).astype(str)
-    RULES_s = cut(RULES).astype(str).reshape(n, n_ts)
-    wall = perf() - wall0
-    run = make_run_log(scenario, "gnc", cut(T), cut(ETA), cut(NU), cut(PSI_D), cut(U_D), MODE_s, cut(TS), RULES_s,
-                       plans, replans=rhp.replans, planner=planner_params, update_every=every, wall_time=wall)
-    return GNCLog(
-        run=run, eta_hat=cut(EH), nu_hat=cut(NH), b_hat=cut(BH), y=cut(Y), eta_d=cut(ED), s=cut(S),
-        path_index=cut(PIDX), tau=cut(TAU), tau_achieved=cut(TAUA), u=cut(U), paths=tuple(paths), params=G,
-        u_max=tuple(float(v) for v in sim.limits.ctrlrange()[:, 1]), tau_max=alloc.axis_limits(),
-        wall_time=wall, block_time={b: v / n for b, v in times.items()},
-        build_time=float(np.mean(build_times)) if build_times else math.nan,
-    )
+    def _generate(self, t: float, eh: np.ndarray) -> None:
+        """The path generator: a new Bézier path when the planner's output asks for one."""
+        out = self.out
+        if out.mode == "path" and (self.ctl is None or self.mode != "path"
+                                   or (out.replanned and "kept" not in out.reason)):
+            self._follow_plan(t, eh)
+        elif (out.mode in HEADING_MODES and out.heading is not None and out.speed > 0.0
+              and (self.mode != out.mode or abs(float(wrap_angle(out.heading - self.heading))) > 0.02
+                   or self.ctl.s > self.ctl.path.s_max - 0.25)):
+            self._steer_heading(t, eh)
+        elif ((out.mode in ("dp", "done") or (out.mode in HEADING_MODES and out.speed == 0.0))
+              and self.ctl is not None and self.mode != "dp"):
+            self.ctl = self._new_controller(self.ctl.path, _hold_speed, s0=self.ctl.s)
+            self.mode = "dp"
+
+    def _follow_plan(self, t: float, eh: np.ndarray) -> None:
+        """The path through the plan's WPs (kept as it is if the WPs make no path)."""
+        wps = np.vstack([eh[:2][None, :], self.out.waypoints])
+        try:
+            path = BezierPath.from_waypoints(wps, float(eh[2]), self.bez, on_infeasible="relax")
+        except Cse1Error:  # degenerate (e.g. a WP on top of the boat): keep the old path
+            return
+        F = self.params.follow
+        self.t_start_path = t
+        ramp = 0.0 if self.paths or self.underway else F.ramp_time
+        self.ctl = self._new_controller(path, speed_function(path, self._follow_params(ramp, F.arrival)))
+        self.mode = "path"
+        self.paths.append((t, path, "path"))
+        self.pidx = len(self.paths) - 1
+
+    def _steer_heading(self, t: float, eh: np.ndarray) -> None:
+        """A turn to the planner's heading and a straight leg along it, at the cruise speed
+        without the path's curvature cap: a manoeuvre by the rules alters the course, not the
+        speed (17(a)(i), 8(b))."""
+        out = self.out
+        wps = heading_leg(eh[:2], float(eh[2]), float(out.heading), self.params.heading_radius,
+                          min_chord=self.bez.min_leg)
+        path = BezierPath.from_waypoints(wps, float(eh[2]), self.bez, on_infeasible="relax")
+        self.t_start_path = t
+        fp = self._follow_params(0.0, 1.0)
+        self.ctl = self._new_controller(path, path.speed_profile(fp.u_ref, fp.u_ref_dot))
+        self.mode, self.heading = out.mode, float(out.heading)
+        self.paths.append((t, path, out.mode))
+        self.pidx = len(self.paths) - 1
+
+    def _control(self, t: float, eh, nh, bh):
+        if self.ctl is None:
+            return np.zeros(3), math.nan
+        s_now = self.ctl.s
+        return self.ctl.update(eh, nh, t - self.t_start_path, self.h, bh), s_now
+
+    def _record(self, k: int, t, eta, nu, y, eh, nh, bh, tau, s_now, a, ships) -> None:
+        r, ctl, out = self.rec, self.ctl, self.out
+        r.T[k], r.ETA[k], r.NU[k], r.EH[k], r.NH[k], r.BH[k] = t, eta, nu, eh, nh, bh
+        r.Y[k] = _NAN3 if y is None else y
+        r.ED[k] = _NAN3 if ctl is None else ctl.reference
+        r.S[k] = s_now
+        r.PIDX[k] = self.pidx
+        r.TAU[k], r.TAUA[k], r.U[k] = tau, a.tau_achieved, a.u
+        r.MODE[k] = out.mode
+        if ctl is not None and ctl.last is not None:
+            r.PSI_D[k] = r.ED[k, 2]
+            r.U_D[k] = ctl.last.s_dot * math.hypot(ctl.reference_s[0], ctl.reference_s[1])
+        else:
+            r.PSI_D[k], r.U_D[k] = eh[2], 0.0
+        for m, sh in enumerate(ships):
+            r.TS[k, m] = (sh.x, sh.y, sh.psi)
+            r.RULES[k, m] = out.rules[m].value if m < len(out.rules) else "none"
+
+    def _blocks(self, k: int, t: float) -> None:
+        perf, times = _time.perf_counter, self.times
+        eta, nu = self.sim.eta, self.sim.nu
+        c0 = perf()
+        y, eh, nh, bh = self._observe(t, eta)
+        c1 = perf()
+        times["observer"] += c1 - c0
+        ships = self.world.target_ships()
+        if k % self.every == 0:
+            self._plan(t, eh, nh, ships)
+            c2 = perf()
+            times["planner"] += c2 - c1
+            self._generate(t, eh)
+            dt_gen = perf() - c2
+            times["generator"] += dt_gen
+            if self.ctl is not None and self.mode != "dp" and self.paths and self.paths[-1][0] == t:
+                self.build_times.append(dt_gen)
+        c3 = perf()
+        tau, s_now = self._control(t, eh, nh, bh)
+        c4 = perf()
+        a = self.alloc(tau)
+        self._c5 = c5 = perf()
+        times["controller"] += c4 - c3
+        times["allocation"] += c5 - c4
+        self._record(k, t, eta, nu, y, eh, nh, bh, tau, s_now, a, ships)
+        self._eta, self._u = eta, a.u
+
+    def _advance(self) -> None:
+        """The physics (thrusters, the bias in {n}) and the world, one step h."""
+        bias, eta, u = self.bias, self._eta, self._u
+        cb, sb = math.cos(eta[2]), math.sin(eta[2])
+        tau_bias = np.array([cb * bias[0] + sb * bias[1], -sb * bias[0] + cb * bias[1], bias[2]])
+        self.sim.step(tau=tau_bias, u=u)
+        self.tau_applied = self.B_e @ u
+        self.world.step(self.h)
+        self.times["physics"] += _time.perf_counter() - self._c5
+
+    def _close(self) -> None:
+        self.sim.close()
+
+    def _progress_line(self, t: float) -> str:
+        return f"GNC {self.scenario.name} [{self.params.generator}]: t = {t:6.1f} s, mode {self.out.mode:5s}, " \
+               f"paths {len(self.paths)}"
+
+    def log(self) -> GNCLog:
+        """The :class:`GNCLog` of the steps run so far."""
+        from cse1.systems.runner import make_run_log
+
+        n, r, n_ts = self.k + 1, self.rec, len(self.scenario.ships)
+        cut = lambda a: a[:n]  # noqa: E731
+        MODE_s = cut(r.MODE).astype(str)
+        RULES_s = cut(r.RULES).astype(str).reshape(n, n_ts)
+        wall = _time.perf_counter() - self.wall0
+        run = make_run_log(self.scenario, "gnc", cut(r.T), cut(r.ETA), cut(r.NU), cut(r.PSI_D), cut(r.U_D), MODE_s,
+                           cut(r.TS), RULES_s, self.plans, replans=self.planner.replans, planner=self.planner_params,
+                           update_every=self.every, wall_time=wall)
+        return GNCLog(
+            run=run, eta_hat=cut(r.EH), nu_hat=cut(r.NH), b_hat=cut(r.BH), y=cut(r.Y), eta_d=cut(r.ED), s=cut(r.S),
+            path_index=cut(r.PIDX), tau=cut(r.TAU), tau_achieved=cut(r.TAUA), u=cut(r.U), paths=tuple(self.paths),
+            params=self.params, u_max=tuple(float(v) for v in self.sim.limits.ctrlrange()[:, 1]),
+            tau_max=self.alloc.axis_limits(), wall_time=wall,
+            block_time={b: v / n for b, v in self.times.items()},
+            build_time=float(np.mean(self.build_times)) if self.build_times else math.nan,
+        )
+
+
+_NAN3 = np.full(3, np.nan)
+
+
+def _hold_speed(s, t):
+    """v_d = 0: the update law stops s at the closest point (DP on the path)."""
+    return 0.0, 0.0, 0.0
 
 
 def compare_generators(scenario, generators=("pragmatic", "optimal"), *, params: GNCParams | None = None,

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cse1 import checks
-from cse1.checks import as_points
+from cse1.checks import Params, as_points
 from cse1.control.allocation import AllocationParams, Allocator
 from cse1.control.backstepping import BacksteppingGains, ManeuveringController
 from cse1.errors import ParameterError
@@ -36,7 +36,7 @@ __all__ = ["PathFollowParams", "PathFollowLog", "follow_path", "speed_function",
 
 
 @dataclass(frozen=True)
-class PathFollowParams:
+class PathFollowParams(Params):
     """Settings of :func:`follow_path`.
 
     Parameters

@@ -35,7 +35,7 @@ from cse1.guidance.overlays import Overlays
 from cse1.guidance.planner import HEADING_MODES, PlannerOutput, PlannerParams, RecedingHorizonPlanner
 from cse1.physics.frames import wrap_angle
 
-__all__ = ["RunLog", "RunOutcome", "make_run_log", "planner_params", "run", "VESSELS"]
+__all__ = ["RunLog", "RunOutcome", "ScenarioLoop", "LOSLoop", "make_run_log", "planner_params", "run", "VESSELS"]
 
 #: Vessel models :func:`run` can drive.
 VESSELS = ("mujoco", "kinematic")
@@ -434,109 +434,189 @@ def run(
         Bad arguments or an unknown scenario.
     RunTimeoutError
         The run took longer than ``wall_timeout``.
+
+    Examples
+    --------
+    >>> log = run("head_on", vessel="kinematic")        # the thesis' head-on encounter (6.4.3)
+    >>> cpa = log.closest_approach(0)
+    >>> log.outcome.reached, cpa["ts_side"], bool(cpa["distance"] > 2.0)   # port to port, clear
+    (True, 'port', True)
     """
-    from cse1.systems.scenarios import Scenario, load
+    return LOSLoop(scenario, vessel, seed, planner=planner, los=los, update_interval=update_interval, T_max=T_max,
+                   wall_timeout=wall_timeout).run(progress)
 
-    wall0 = _time.perf_counter()
-    if isinstance(scenario, str):
-        scenario = load(scenario)
-    if not isinstance(scenario, Scenario):
-        raise ParameterError(f"scenario must be a cse1.systems.scenarios.Scenario or a name, got {type(scenario).__name__}")
-    if vessel not in VESSELS:
-        raise ParameterError(f"vessel must be one of {VESSELS}, got {vessel!r}")
-    if seed is not None:
-        scenario = scenario.replace(seed=seed)
-    T_end = scenario.T_max if T_max is None else checks.positive(T_max, "T_max", "s")
-    deadline = _deadline(wall0, wall_timeout)
-    h = scenario.h
-    every = max(1, round(checks.positive(update_interval, "update_interval", "s") / h))
-    if planner is None:
 
-        planner = planner_params(scenario)
-    elif not isinstance(planner, PlannerParams):
-        raise ParameterError(f"planner must be a PlannerParams, got {type(planner).__name__}")
-    los_params = LOSParams(acceptance=scenario.acceptance) if los is None else los
-    if not isinstance(los_params, LOSParams):
-        raise ParameterError(f"los must be a LOSParams, got {type(los_params).__name__}")
+class ScenarioLoop:
+    """The skeleton of a closed loop on a scenario, shared by :class:`LOSLoop` and
+    :class:`cse1.systems.gnc.GNCLoop`: time k h, the planner every ``every`` steps, one sample
+    recorded per step, a progress line every 10 s of simulated time, the wall-clock deadline
+    checked every simulated second, and the run over once the planner is "done" or at T_max.
 
-    world = scenario.world()
-    rhp = RecedingHorizonPlanner(scenario.obstacles, scenario.cell, scenario.goal, planner)
-    guidance = LOSGuidance(los_params)
-    vessel_cls = _MujocoVessel if vessel == "mujoco" else _KinematicVessel
-    boat = vessel_cls(scenario.start, h, scenario.start_speed)
-    U = scenario.speed
-    n_ts = len(scenario.ships)
+    A subclass sets ``h``, ``n_max``, ``every`` and ``out`` (the planner's last output) and
+    implements :meth:`_blocks` (sense, plan, follow and record sample k), :meth:`_advance`
+    (the physics and the world one step), :meth:`_close`, :meth:`_progress_line` and
+    :meth:`log`.
+    """
 
-    n_max = int(math.ceil(T_end / h - 1e-9)) + 1
-    T = np.empty(n_max)
-    ETA = np.empty((n_max, 3))
-    NU = np.empty((n_max, 3))
-    PSI_D = np.empty(n_max)
-    U_D = np.empty(n_max)
-    MODE = np.empty(n_max, dtype=object)
-    TS = np.empty((n_max, n_ts, 3))
-    RULES = np.empty((n_max, n_ts), dtype=object)
-    plans: list[PlannerOutput] = []
-    out: PlannerOutput | None = None
-    psi_d, u_d = float(scenario.start[2]), 0.0
-    plan_id = None
-    k = 0
-    last_print = -math.inf
-    check_every = max(1, round(1.0 / h))
-    try:
-        while True:
-            t = k * h
-            eta, nu = boat.eta, boat.nu
-            ships = world.target_ships()
-            if k % every == 0:
-                out = rhp.update(t, eta, boat.velocity(), ships, world.velocities())
-                plans.append(out)
-                if out.mode == "path":
-                    # hand the follower the forwarded WPs whenever they change (a new plan, or
-                    # the planner moved on to the next WP of the current one)
-                    key = (out.segment_start.tobytes(), out.waypoints.tobytes())
-                    if key != plan_id:
-                        guidance.set_path(out.waypoints, out.segment_start)
-                        plan_id = key
-                else:
-                    plan_id = None
-            mode = out.mode
-            if mode == "path":
-                cmd = guidance.update(eta[:2])
-                psi_d = cmd.psi_d
-                err = float(wrap_angle(psi_d - eta[2]))
-                u_d = U * max(0.25, math.cos(err)) if vessel == "mujoco" else U
-            elif mode in HEADING_MODES:
-                psi_d, u_d = float(out.heading), float(out.speed)
-            else:  # dp, done: hold heading, stop
-                psi_d = float(out.heading) if out.heading is not None else float(eta[2])
-                u_d = 0.0
-            T[k], ETA[k], NU[k], PSI_D[k], U_D[k], MODE[k] = t, eta, nu, psi_d, u_d, mode
-            for m, s in enumerate(ships):
-                TS[k, m] = (s.x, s.y, s.psi)
-                RULES[k, m] = out.rules[m].value if m < len(out.rules) else "none"
-            if progress and t - last_print >= 10.0:
-                last_print = t
-                print(f"\r  {scenario.name}: t = {t:6.1f} s, mode {mode:5s}, replans {rhp.replans}",
-                      end="", file=sys.stderr, flush=True)
-            if mode == "done" or k + 1 >= n_max:
-                break
-            if k % check_every == 0:
-                _check_deadline(deadline, wall_timeout, t)
-            boat.step(psi_d, u_d)
-            world.step(h)
-            k += 1
-    finally:
-        boat.close()
-    if progress:
-        print(file=sys.stderr)
-    n = k + 1
-    T, ETA, NU, PSI_D, U_D, MODE, TS, RULES = (a[:n] for a in (T, ETA, NU, PSI_D, U_D, MODE, TS, RULES))
-    MODE = MODE.astype(str)
-    RULES = RULES.astype(str).reshape(n, n_ts)
+    def _start(self, scenario, seed, T_max, wall_timeout):
+        """The scenario (loaded, reseeded) and the clocks; returns the scenario."""
+        from cse1.systems.scenarios import Scenario, load
 
-    return make_run_log(scenario, vessel, T, ETA, NU, PSI_D, U_D, MODE, TS, RULES, plans, replans=rhp.replans,
-                        planner=planner, update_every=every, wall_time=_time.perf_counter() - wall0)
+        self.wall0 = _time.perf_counter()
+        if isinstance(scenario, str):
+            scenario = load(scenario)
+        if not isinstance(scenario, Scenario):
+            raise ParameterError(f"scenario must be a cse1.systems.scenarios.Scenario or a name, got {type(scenario).__name__}")
+        if seed is not None:
+            scenario = scenario.replace(seed=seed)
+        self.scenario, self.h = scenario, scenario.h
+        self.T_end = scenario.T_max if T_max is None else checks.positive(T_max, "T_max", "s")
+        self.wall_timeout, self.deadline = wall_timeout, _deadline(self.wall0, wall_timeout)
+        self.check_every = max(1, round(1.0 / self.h))
+        self.n_max = int(math.ceil(self.T_end / self.h - 1e-9)) + 1
+        self.k, self.done, self.out, self.plans = 0, False, None, []
+        self._last_print = -math.inf
+        return scenario
+
+    def step(self, progress: bool = False) -> bool:
+        """One step h; False once the run is over (its last sample recorded, the physics not
+        advanced)."""
+        if self.done:
+            return False
+        k = self.k
+        t = k * self.h
+        self._blocks(k, t)
+        if progress and t - self._last_print >= 10.0:
+            self._last_print = t
+            print("\r  " + self._progress_line(t), end="", file=sys.stderr, flush=True)
+        if self.out.mode == "done" or k + 1 >= self.n_max:
+            self.done = True
+            return False
+        if k % self.check_every == 0:
+            _check_deadline(self.deadline, self.wall_timeout, t)
+        self._advance()
+        self.k = k + 1
+        return True
+
+    def run(self, progress: bool = False):
+        """Step until the run is over and return :meth:`log` (the vessel closed after)."""
+        try:
+            while self.step(progress):
+                pass
+        finally:
+            self._close()
+        if progress:
+            print(file=sys.stderr)
+        return self.log()
+
+    def _blocks(self, k: int, t: float) -> None:
+        raise NotImplementedError
+
+    def _advance(self) -> None:
+        raise NotImplementedError
+
+    def _close(self) -> None:
+        raise NotImplementedError
+
+    def _progress_line(self, t: float) -> str:
+        raise NotImplementedError
+
+    def log(self):
+        raise NotImplementedError
+
+
+class LOSLoop(ScenarioLoop):
+    """The receding-horizon planner with LOS path following on the kinematic or the MuJoCo
+    vessel (:func:`run`): the planner every ``update_interval``, LOS and the heading/speed
+    references every step. Parameters as :func:`run`."""
+
+    def __init__(self, scenario, vessel: str = "mujoco", seed: int | None = None, *,
+                 planner: PlannerParams | None = None, los: LOSParams | None = None, update_interval: float = 0.5,
+                 T_max: float | None = None, wall_timeout: float | None = None) -> None:
+        if vessel not in VESSELS:
+            raise ParameterError(f"vessel must be one of {VESSELS}, got {vessel!r}")
+        scenario = self._start(scenario, seed, T_max, wall_timeout)
+        self.every = max(1, round(checks.positive(update_interval, "update_interval", "s") / self.h))
+        if planner is None:
+            planner = planner_params(scenario)
+        elif not isinstance(planner, PlannerParams):
+            raise ParameterError(f"planner must be a PlannerParams, got {type(planner).__name__}")
+        los_params = LOSParams(acceptance=scenario.acceptance) if los is None else los
+        if not isinstance(los_params, LOSParams):
+            raise ParameterError(f"los must be a LOSParams, got {type(los_params).__name__}")
+        self.vessel, self.planner_params = vessel, planner
+        self.world = scenario.world()
+        self.planner = RecedingHorizonPlanner(scenario.obstacles, scenario.cell, scenario.goal, planner)
+        self.guidance = LOSGuidance(los_params)
+        vessel_cls = _MujocoVessel if vessel == "mujoco" else _KinematicVessel
+        self.boat = vessel_cls(scenario.start, self.h, scenario.start_speed)
+        n, n_ts = self.n_max, len(scenario.ships)
+        self.T, self.ETA, self.NU = np.empty(n), np.empty((n, 3)), np.empty((n, 3))
+        self.PSI_D, self.U_D = np.empty(n), np.empty(n)
+        self.MODE = np.empty(n, dtype=object)
+        self.TS = np.empty((n, n_ts, 3))
+        self.RULES = np.empty((n, n_ts), dtype=object)
+        self.psi_d, self.u_d = float(scenario.start[2]), 0.0
+        self._plan_id = None
+
+    def _plan(self, t: float, eta: np.ndarray, ships) -> None:
+        out = self.out = self.planner.update(t, eta, self.boat.velocity(), ships, self.world.velocities())
+        self.plans.append(out)
+        if out.mode == "path":
+            # hand the follower the forwarded WPs whenever they change (a new plan, or the
+            # planner moved on to the next WP of the current one)
+            key = (out.segment_start.tobytes(), out.waypoints.tobytes())
+            if key != self._plan_id:
+                self.guidance.set_path(out.waypoints, out.segment_start)
+                self._plan_id = key
+        else:
+            self._plan_id = None
+
+    def _references(self, eta: np.ndarray) -> None:
+        """The heading and speed references of the planner's mode (LOS on a path)."""
+        out, U = self.out, self.scenario.speed
+        if out.mode == "path":
+            self.psi_d = self.guidance.update(eta[:2]).psi_d
+            err = float(wrap_angle(self.psi_d - eta[2]))
+            self.u_d = U * max(0.25, math.cos(err)) if self.vessel == "mujoco" else U
+        elif out.mode in HEADING_MODES:
+            self.psi_d, self.u_d = float(out.heading), float(out.speed)
+        else:  # dp, done: hold heading, stop
+            self.psi_d = float(out.heading) if out.heading is not None else float(eta[2])
+            self.u_d = 0.0
+
+    def _blocks(self, k: int, t: float) -> None:
+        eta, nu = self.boat.eta, self.boat.nu
+        ships = self.world.target_ships()
+        if k % self.every == 0:
+            self._plan(t, eta, ships)
+        self._references(eta)
+        out = self.out
+        self.T[k], self.ETA[k], self.NU[k], self.PSI_D[k], self.U_D[k], self.MODE[k] = (
+            t, eta, nu, self.psi_d, self.u_d, out.mode)
+        for m, s in enumerate(ships):
+            self.TS[k, m] = (s.x, s.y, s.psi)
+            self.RULES[k, m] = out.rules[m].value if m < len(out.rules) else "none"
+
+    def _advance(self) -> None:
+        self.boat.step(self.psi_d, self.u_d)
+        self.world.step(self.h)
+
+    def _close(self) -> None:
+        self.boat.close()
+
+    def _progress_line(self, t: float) -> str:
+        return f"{self.scenario.name}: t = {t:6.1f} s, mode {self.out.mode:5s}, replans {self.planner.replans}"
+
+    def log(self) -> RunLog:
+        """The :class:`RunLog` of the steps run so far."""
+        n, n_ts = self.k + 1, len(self.scenario.ships)
+        T, ETA, NU, PSI_D, U_D, MODE, TS, RULES = (
+            a[:n] for a in (self.T, self.ETA, self.NU, self.PSI_D, self.U_D, self.MODE, self.TS, self.RULES))
+        return make_run_log(self.scenario, self.vessel, T, ETA, NU, PSI_D, U_D, MODE.astype(str), TS,
+                            RULES.astype(str).reshape(n, n_ts), self.plans, replans=self.planner.replans,
+                            planner=self.planner_params, update_every=self.every,
+                            wall_time=_time.perf_counter() - self.wall0)
 
 
 def make_run_log(scenario, vessel: str, T, ETA, NU, PSI_D, U_D, MODE, TS, RULES, plans, *, replans: int,
