@@ -1,51 +1,14 @@
 """Command line of cse1: ``cse1 <command> ...`` (also ``python -m cse1``).
 
-Commands
---------
-demo
-    The main job. Turning circle and zig-zag on the MuJoCo physics: prints their
-    characteristic figures, writes ``DIR/demo_manoeuvres.png`` (NE plots) and
-    ``DIR/demo_figures.json``; then the autonomous transit of thesis 6.5 (``gnc_crossing``)
-    with the full GNC loop on MuJoCo, pragmatic and optimal generators: ``DIR/demo.mp4``
-    (rendered offscreen by MuJoCo), ``DIR/demo.png`` (its middle frame), ``DIR/demo_ne.png``
-    (Fig. 6.5.3), ``DIR/demo_observer.png`` (6.5.1), ``DIR/demo_control.png`` (6.5.2),
-    ``DIR/demo_kpis.md`` / ``.json`` (Table 6.5.2 side by side) and a one-line summary.
-video WHAT --out FILE
-    Render a video (``.mp4`` or ``.gif``) of ``demo`` (both trials), ``turning`` or ``zigzag``.
-grade NOTEBOOK [--lesson NN] [--json FILE] [--timeout S] [--tests FILE.py]
-    Grade a student's notebook (its cells tagged ``exercise``) against the lesson's graded
-    tests (or those of ``--tests``); prints the report, ``--json`` writes Gradescope's
-    ``results.json``. Exit 0 when graded, whatever the score; 2 when it cannot be graded
-    (missing or unreadable file, unknown lesson).
-grade --folder DIR --csv FILE [--json FILE]
-    Grade every ``*.ipynb`` in DIR: one CSV row per notebook (``notebook, lesson, score,
-    max_score`` and one column per graded test), ``--json`` with all the reports. Exit 2 if
-    some notebook could not be graded (its row has score 0 and an empty lesson).
-run SCENARIO [--vessel mujoco|kinematic] [--seed N] [--plot FILE] [--video FILE] [--json FILE]
-    Run an encounter scenario (a built-in name, see ``--list``, or a .toml/.json file) with the
-    receding-horizon planner and LOS path following: prints the outcome figures, ``--plot``
-    writes snapshots like Figs. 6.4.4-6.4.8, ``--video`` an offscreen MuJoCo video (chart
-    view, chase inset), ``--json`` the outcome. Exit 0 when the run completes, whatever the
-    outcome; 2 for bad input.
-run SCENARIO --loop gnc [--generator G|both] [--current SPEED,DIR] [--report DIR] [--no-video]
-    The full GNC loop on MuJoCo (observer on noisy measurements with the 6.5.1 bias, planner,
-    Bézier generator, backstepping, allocation), once per generator (default: pragmatic and
-    optimal); ``--report DIR`` (implies ``--loop gnc``) writes the NE plot, the time series
-    like Figs. 6.5.1-6.5.2, the KPI table (Markdown and JSON) and the video.
-sweep (--suite NAME | --random N | --spec FILE) [--seed S] [--ships 1|2|3|1-3] [--vessel V] [--out DIR]
-    A Monte Carlo COLREGs sweep (``cse1.systems.sweep``, ``docs/sweeps.md``): many encounters (a suite,
-    N random ones or a spec file) on ``--vessel kinematic|mujoco|gnc``, run on a local pool of
-    ``--workers N`` processes (default: all cores) or a Dask cluster (``--dask ADDRESS``), each
-    judged by ``cse1.systems.compliance``; ``--timeout S`` wall seconds per run, ``--T-max S`` simulated
-    seconds. Writes records, report (Markdown, JSON, CSV, plots) and a replayable scenario file
-    per failing run into ``--out DIR`` (default ``out/sweep_<name>``; a re-run resumes) and prints
-    the summary. Exit 0 when the sweep completes, whatever the verdicts; 2 for bad input.
-course build [--check] [--solutions DIR] [--lessons DIR]
-    Generate the student notebooks ``lessons/NN_*.ipynb`` from ``course/solutions/``
-    (``--check``: only check that the committed ones are up to date).
-
-Each command is a ``_cmd_<name>(args) -> int`` registered in :func:`build_parser`, so new
-commands are one subparser and one function.
+Commands: ``demo`` (the manoeuvring trials, then the autonomous transit of 6.5 through the full
+GNC loop, with its report and video), ``video`` (a video of ``demo``, ``turning`` or
+``zigzag``), ``grade`` (a student's notebook, or ``--folder`` into a CSV), ``run`` (an
+encounter scenario with the planner and LOS, or ``--loop gnc`` through the full GNC loop),
+``sweep`` (a Monte Carlo COLREGs sweep) and ``course build`` (the student notebooks). Exit 0
+when a command completes, whatever the outcome (score, verdicts); 2 for bad input or what
+cannot be graded. Each command is a ``_cmd_<name>(args) -> int`` registered in
+:func:`build_parser`, so new commands are one subparser and one function. Options and
+outputs: ``docs/cli.md``.
 """
 
 from __future__ import annotations

@@ -1,84 +1,17 @@
 """Thrust allocation for CSEI: the extended formulation of App. C and a saturation-aware allocator.
 
-The thesis (App. C) allocates the commanded generalised force tau = [X, Y, N] in {b} to the
-extended command vector
-
-    u_e = [VSP1 x, VSP1 y, VSP2 x, VSP2 y, BT y]     [N], along {b}: x forward, y starboard
-
-with the generalised inverse (C.1)-(C.2) of the extended thrust configuration matrix B_e (C.5),
-and turns each VSP pair into a thrust magnitude and an angle (C.3)-(C.4). This module has:
-
-* :func:`thrust_configuration` - B_e (C.5) from the thruster positions (the one definition,
-  :func:`cse1.physics.thrusters.extended_thrust_matrix`, with the corrected moment row);
-* :func:`generalized_inverse_matrix`, :func:`generalized_inverse` - T_W^dagger of (C.1b) and
-  u_e = T_W^dagger tau (C.1a); with W = I the Moore-Penrose inverse (C.2);
-* :func:`vsp_polar`, :func:`vsp_cartesian` - (C.4) and its inverse (C.3);
-* :func:`allocate` (and :class:`Allocator`, the same with precomputation and a warm start) -
-  beyond the thesis: an allocator that respects the thrust limits (each VSP a disc
-  |(u_x, u_y)| <= vsp_max, the BT |u_BT| <= bt_max), reproduces tau exactly whenever the
-  thrusters can, and otherwise gives up X before Y before N (configurable).
-
-K_e of (C.1a) is the identity here: a MuJoCo actuator command is a force in N (gain 1), so
-B_e = T_e K_e = T_e and u = f.
-
-The constrained problem
------------------------
-:func:`allocate` solves, over u in C = {|u_VSP1| <= vsp_max, |u_VSP2| <= vsp_max,
-|u_BT| <= bt_max},
-
-    minimise  J(u) = 1/2 u^T W u + sum_j q_j |(B_e u - tau)_j|                           (*)
-
-with W = diag(w1, w1, w2, w2, w_BT) the thruster weights of (C.1b) and q = (q_X, q_Y, q_N) the
-priority weights. The residual penalty is the weighted l1 norm, not a least-squares one: l1 is
-an *exact* penalty, so (*) reproduces tau exactly (zero residual, not O(1/q)) whenever the
-limits allow it and the multipliers of the exact problem stay below q - then the answer is the
-least-norm allocation min 1/2 u^T W u s.t. B_e u = tau, u in C, which is the generalised
-inverse (C.1) itself when that is inside the limits. When tau cannot be produced, the large
-ratios q_N / q_Y and q_Y / q_X (100 by default) make the priority practically strict: the yaw
-moment is kept exactly if it can be (a least-squares penalty would always leak a share of the
-Y deficit into N), then Y, then X. The one exception is where the edge of the attainable set
-is round, e.g. at the largest yaw moment: there an exact penalty with finite ratios still
-trades a sliver of N, shrinking with (q_Y / q_N)^2 (3e-6 N m of N_max = 1.968 N m by
-default), for the side force that N_max brings along. 1/2 u^T W u, small against q |r|, is the norm
-regularisation that makes u unique.
-
-How it is solved
-----------------
-(*) is convex (second-order-cone and box constraints) with a 3-dimensional dual. Writing
-q_j |r_j| = max_{|mu_j| <= q_j} -mu_j r_j and exchanging min and max gives
-
-    minimise  psi(mu) = phi(B_e^T mu) - tau^T mu   over the box |mu_j| <= q_j,
-    phi(v) = max_{u in C} v^T u - 1/2 u^T W u,   grad phi(v) = u(v) = P_C(W^-1 v),
-
-where P_C projects each VSP pair onto its disc and clips the BT (with W constant on each
-thruster, the W-weighted projection is the Euclidean one). So grad psi(mu) = B_e u(mu) - tau is
-the residual, and the primal answer is u(mu*), inside the limits by construction at every
-iterate. psi is convex and piecewise twice differentiable (a Huber-like function of B_e^T mu):
-its generalised Hessian B_e J B_e^T (J the Jacobian of the projection: identity inside a disc,
-(r/|v|)(I - v v^T/|v|^2) on it, 0 for a clipped BT) gives a projected (active-set) Newton
-method on the 3 dual variables, with a line search on the directional derivative that stops
-at the first bound. It converges in a handful of iterations, quadratically at the end; the
-optimality conditions (KKT) are: B_e u = tau in the rows with |mu_j| < q_j, mu_j = -q_j
-sign(r_j) in the others. A fast path returns the generalised inverse directly when it is
-inside the limits; a cold start puts the rows that no command can meet (|tau_j| > T_j,
-below) on their bounds at once. Everything runs on Python floats (no numpy in the loop):
-see ``benchmarks/allocation.py`` and ``docs/allocation.md`` for the speed.
-
-Very large demands are handled exactly: a row with |tau_j| above what the thrusters can give
-in that axis at all (T_j = max_{u in C} |(B_e u)_j|) contributes q_j (|tau_j| - sign(tau_j)
-(B_e u)_j) to (*), so the solver uses sign(tau_j) 2 T_j instead (same minimiser); the reported
-residual is against the tau that was asked for.
-
-Where we differ from the printed thesis
----------------------------------------
-* (C.5), moment row: printed [y_VSP1, x_VSP1, y_VSP2, x_VSP2, x_BT]; N = x F_y - y F_x gives
-  [-y_VSP1, x_VSP1, -y_VSP2, x_VSP2, x_BT] (``ERRATA.md``; tested against MuJoCo).
-* (C.1b) and (C.2) are printed with (T W^-1 T)^-1 and (T T)^-1, which are not defined for a
-  3 x 5 matrix T; the generalised inverse is W^-1 T^T (T W^-1 T^T)^-1 (the Fossen (2011)
-  result App. C cites).
-* App. C calls the constrained problem nonconvex. In the extended (Cartesian) variables with
-  a disc limit per VSP it is convex; nonconvexity enters with forbidden sectors or rate limits
-  on the angles, which are not modelled here.
+The generalised force tau = [X, Y, N] in {b} is allocated to u_e = [VSP1 x, VSP1 y, VSP2 x,
+VSP2 y, BT y] [N] along {b} (x forward, y starboard; K_e = I, so B_e = T_e and u = f).
+:func:`thrust_configuration` is B_e (C.5) with the corrected moment row
+(:func:`cse1.physics.thrusters.extended_thrust_matrix`); :func:`generalized_inverse_matrix` and
+:func:`generalized_inverse` are T_W^dagger (C.1b) and u_e = T_W^dagger tau (C.1a), the
+Moore-Penrose inverse (C.2) for W = I; :func:`vsp_polar` and :func:`vsp_cartesian` are (C.4)
+and (C.3). Beyond the thesis, :func:`allocate` (and :class:`Allocator`, precomputed and
+warm-started; weights :class:`AllocationParams`, result :class:`Allocation`) solves the convex
+problem (*) within the thrust limits (a disc per VSP, an interval for the BT): tau exactly
+whenever the thrusters can, otherwise X given up before Y before N, by a projected Newton
+method on the 3-dimensional dual. Problem (*), the solver, where App. C is misprinted
+(ERRATA.md) and the measured speed: ``docs/allocation.md``.
 """
 
 from __future__ import annotations
@@ -356,7 +289,7 @@ def _as_u_array(u_e) -> np.ndarray:
 
 @dataclass(frozen=True)
 class AllocationParams(Params):
-    """Weights and tolerances of :func:`allocate`, problem (*) of the module notes.
+    """Weights and tolerances of :func:`allocate`, problem (*) of ``docs/allocation.md``.
 
     Parameters
     ----------
@@ -976,13 +909,13 @@ def allocate(
     B_e=None,
     warm_start=None,
 ) -> Allocation:
-    """Thruster commands u_e for tau within the thrust limits: problem (*) of the module notes.
+    """Thruster commands u_e for tau within the thrust limits: problem (*) of ``docs/allocation.md``.
 
     * If the generalised inverse (C.1) of tau is inside the limits, it is the answer.
     * Else, if the thrusters can give tau, the answer gives it exactly, with the least
       weighted norm u^T W u among all commands inside the limits that do.
     * Else tau is given up in priority order (by default X first, then Y; N is kept exactly if
-      it can be, see the module notes for the one exception): the minimiser of
+      it can be, see ``docs/allocation.md`` for the one exception): the minimiser of
       1/2 u^T W u + sum_j q_j |(B_e u - tau)_j| over the limits.
 
     Parameters

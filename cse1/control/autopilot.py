@@ -1,20 +1,15 @@
 """A simple surge-speed and heading autopilot, and waypoint following on the MuJoCo physics.
 
-This is the "simple heading/speed autopilot" the early lessons need to drive CSEI along a
-planned path before the thesis' backstepping controller (5.3) and thrust allocation (App. C)
-are built: a PID on heading and a PI on surge speed, whose outputs (a yaw moment N and a surge
-force X) are turned into thruster commands by a fixed split (both VSPs push forward with X/2;
-the bow thruster and the VSPs' lateral components make N as a couple with no net side force,
-see :func:`cse1.physics.manoeuvres.thruster_command`). Commands beyond the thrust limits are scaled
-back, yaw first.
-
-The hull is directionally unstable on a straight course (docs/parameters.md): the heading loop
-must be stiff enough to hold it, which the default gains are (tested).
-
-Waypoint following (:func:`follow_waypoints`) steers along the segments between waypoints
-with a lookahead law in the spirit of LOS (5.4.1)–(5.4.2), switching at the circle of
-acceptance (5.4.3) (r = 0.5 m, Table 6.4.1) or when the waypoint is passed. The thesis' LOS
-guidance with its own parameters comes with the encounters issue.
+:class:`HeadingSpeedAutopilot` (gains :class:`AutopilotGains`) is the "simple heading/speed
+autopilot" the early lessons need before the thesis' backstepping controller (5.3) and thrust
+allocation (App. C): a PID on heading and a PI on surge speed, plus sway damping, turned into
+thruster commands by a fixed split (the yaw moment as the couple of
+:func:`cse1.physics.manoeuvres.thruster_command`, no net side force), scaled back to the thrust
+limits. The hull is directionally unstable on a straight course, so the heading loop must be
+stiff (the defaults are, tested). :func:`follow_waypoints` (log :class:`WaypointRun`) steers
+along the segments with a lookahead law in the spirit of LOS (5.4.1)-(5.4.2), switching at the
+circle of acceptance (5.4.3) (r = 0.5 m, Table 6.4.1) or when the waypoint is passed. Frames:
+{n} x North, y East, psi from North towards East. Docs: ``docs/colregs.md`` (section 6).
 """
 
 from __future__ import annotations

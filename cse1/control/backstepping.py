@@ -1,39 +1,16 @@
 """Backstepping maneuvering controller with a unit-tangent gradient update law (thesis 5.3, App. B).
 
-The maneuvering problem (2.2.7)-(2.2.8): follow a parametrised path eta_d(s) (geometric task)
-with the path speed s_dot -> v_d(s, t) (dynamic task). The controller is designed on the
-control design model (3.2.1)::
-
-    eta_dot = R(psi) nu,    M nu_dot = -D nu + R(psi)^T b + tau,    b_dot = 0,
-
-in two backstepping steps (5.3.1-5.3.8); App. B lists the whole set, implemented here in
-:func:`backstepping_law` term by term:
-
-====================  ============================================================  =========
-quantity              expression                                                    eq.
-====================  ============================================================  =========
-z1                    R(psi)^T (eta - eta_d(s)), heading error wrapped to [-pi, pi)  (B.1a)
-z1^s                  -R(psi)^T eta_d^s(s)                                          (B.1c)
-V1^s                  -eta_d^s(s)^T (eta - eta_d(s))                                (B.5c)
-s_dot                 v_d(s, t) - mu V1^s / |eta_d^s(s)|                             (5.3.3)
-omega                 s_dot - v_d(s, t)                                             (B.4a)
-alpha1                -K1 z1 + R(psi)^T eta_d^s(s) v_d(s, t)                        (B.3a)
-z1_dot                -S(r) z1 + nu + z1^s s_dot                                    (B.1b)
-v_d_dot               v_d^s(s, t) s_dot + v_d^t(s, t)                               (2.2.6)
-alpha1_dot            -K1 z1_dot + S(r) z1^s v_d + R^T eta_d^{s2} v_d s_dot          (B.3b)
-                      - z1^s v_d_dot
-z2                    nu - alpha1                                                   (B.2a)
-tau                   -z1 - K2 z2 + D alpha1 - R(psi)^T b_hat + M alpha1_dot        (B.7)
-====================  ============================================================  =========
-
-with S(r) = [[0, -r, 0], [r, 0, 0], [0, 0, 0]] (R_dot = R S(r)). On the design model with
-b_hat = b, V2 = z1^T z1 / 2 + z2^T M z2 / 2 has V2_dot = -z1^T K1 z1 + rho omega
-- z2^T (K2 + (D + D^T)/2) z2 (B.6b) with rho omega = -mu (V1^s)^2 / |eta_d^s| <= 0, so z1, z2 -> 0
-(exponentially) when K2 + (D + D^T)/2 > 0 — a condition cse1 checks, because CSEI's linear
-damping (Table A.2) is not symmetric positive definite (docs/parameters.md).
-
-Frames: {n} x North, y East, psi from North towards East; nu = (u, v, r) in {b} (x forward,
-y starboard). tau = (X, Y, N) [N, N, N m] in {b}.
+The maneuvering problem (2.2.7)-(2.2.8): follow a path eta_d(s) with the path speed
+s_dot -> v_d(s, t). Designed on the control design model (3.2.1), eta_dot = R(psi) nu,
+M nu_dot = -D nu + R(psi)^T b + tau, b_dot = 0, in two backstepping steps (5.3.1)-(5.3.8):
+:func:`backstepping_law` implements App. B term by term, z1 (B.1a), alpha1 (B.3a) and its
+derivative (B.3b), z2 (B.2a), tau (B.7), and the update law (5.3.3);
+:class:`ManeuveringController` runs it step by step on a path and a speed assignment, with
+gains :class:`BacksteppingGains` (``BacksteppingGains.thesis()`` for 6.5.1's) and output
+:class:`BacksteppingOutput`. The CLF decreases (B.6b) when K2 + (D + D^T)/2 > 0, which cse1
+checks: CSEI's linear damping (Table A.2) is not symmetric positive definite. Frames: {n}
+x North, y East, psi from North towards East; nu and tau = (X, Y, N) [N, N, N m] in {b}
+(x forward, y starboard). The App. B table, tuning for CSEI: ``docs/backstepping.md``.
 """
 
 from __future__ import annotations

@@ -1,78 +1,18 @@
 """Septic Bezier path generator: eta_d(s), its s-derivatives and the speed assignment (thesis 5.2, 2.2.4-2.2.6).
 
-Fleischer (2020) unites the planner's waypoints (WPs) with one septic (degree n = 7, eight control
-points P0..P7) Bezier curve per WP segment (5.2.1)-(5.2.3), joined C^3 at the WPs (5.2.7), kept
-inside straight collision-free corridors (5.2.8), with the intermediate control points placed
-either pragmatically (5.2.9)-(5.2.10) or by brute-force optimisation (5.2.11). The result is the
-hybrid parametric path (2.2.4) the maneuvering controller (5.3, App. B) follows::
-
-    eta_d(s) = [x_d(s), y_d(s), psi_d(s)],   s = s' + l - 1,  s' in [0, 1),  l = 1..m  (2.2.4)
-    psi_d(s) = atan2(y_d^s, x_d^s)                                                     (5.2.4)
-    v_d(s, t) = U_ref(t) / |p_d^s(s)|                                                  (2.2.6a)
-
-Conventions
------------
-* {n}: x North, y East [m]; psi from North towards East [rad], so every heading here is
-  ``atan2(dy_East, dx_North)``; psi_d is returned wrapped to [-pi, pi) (the controller wraps
-  its heading error anyway). A path going East has psi_d = +pi/2.
-* Superscripts s, 2s, 3s are derivatives with respect to the path parameter s. Within segment l
-  the curve parameter is theta = s' = s - (l - 1), so d/ds = d/dtheta.
-* Signed curvature kappa = (x^s y^2s - x^2s y^s) / |p^s|^3 [1/m] is > 0 when the path turns to
-  starboard (psi increasing).
-
-What the thesis prints and what holds (see also ``docs/bezier.md``)
--------------------------------------------------------------------
-* (5.2.6) swaps the atan2 arguments (ERRATA.md): here psi_{d,k+1} = atan2(y_{k+1} - y_k,
-  x_{k+1} - x_k).
-* (5.2.7), third row: the printed right-hand side 2P_n - 3P_{n-1} - 3P_{n-2} - P_{n-3} has a
-  sign slip; matching third derivatives gives 2P_n - 3P_{n-1} + 3P_{n-2} - P_{n-3}
-  (:func:`c3_next_points` derives it; :func:`c3_next_points_as_printed` solves the printed
-  system, whose third derivatives do not match). Explicitly, with Q the next segment::
-
-      Q0 = P7,  Q1 = 2 P7 - P6,  Q2 = 4 P7 - 4 P6 + P5,  Q3 = 8 P7 - 12 P6 + 6 P5 - P4.
-
-* 5.2.2 "for n = 8": the septic curve has n = 7 (eight control points).
-* (5.2.8) bounds |Q_i - Q0| <= zeta/2 for i = 1, 2, 3: the next segment's first control points
-  stay in the disc of radius zeta/2 around the WP, which lies inside the next corridor whatever
-  direction the next leg takes. That is the exact condition when the next WP is unknown; when it
-  is known (lookahead) cse1 uses the exact one (the points within zeta/2 of the next leg).
-* (5.2.10) delta = min{|p_{k+1} - p_k| / 2, delta_c(kappa_max, U_ref)}: delta_c is not defined
-  in the text; Table 6.5.1 lists "delta_min = 2", which 6.5.3 calls "the minimum distance
-  between control points 4 and 7". cse1 reads Table 6.5.1's delta_min as the delta_c of
-  (5.2.10) (a constant cap, as the thesis ran it) and adds the corridor: the pragmatic points
-  meet (5.2.8) iff delta <= zeta/2 (for mu >= 1). With Table 6.5.1's zeta = dX/2 = 1.5 m that
-  caps delta at 0.75 m < delta_min: the thesis' pragmatic path cannot have respected (5.2.8).
-* (5.2.11): the thesis does not say how its N_ss candidates are built nor what the artificial
-  points of (5.2.11d) are; ``_place_optimal`` documents cse1's choices. With (5.2.8) at
-  Table 6.5.1's zeta = 1.5 m no admissible Q1..Q3 gets the worst-case 90 deg turn of (5.2.11d)
-  below 4.3 1/m, so (5.2.11d) cannot hold at kappa_max = 3 (the thesis: "kappa_max had to be
-  relaxed to 3 to obtain a path at all"); cse1 treats (5.2.11d) as soft.
-
-Placement methods (measured in ``docs/bezier.md``, ``benchmarks/bezier.py``)
----------------------------------------------------------------------------
-``method="pragmatic"`` (default): (5.2.9)-(5.2.10), about 0.3 ms per segment, the least curved.
-``method="brute"``: (5.2.11) by brute force over N_ss = 40 candidates (the thesis' "optimal").
-``method="slsqp"``: (5.2.11) by scipy's SLSQP from the brute force's best - kept as an option
-only: on 20 random maps it shortened paths by 0.02 m of 59 m (0.03 %) at ~15 times the cost and
-with higher curvature (it drives kappa towards kappa_max).
-``heading="bisector"`` (default; beyond the thesis, Fig. 7.2.1) halves the curvature of the
-turns on the evaluation WPs and keeps the pragmatic placement feasible inside the corridor,
-where the thesis' leg heading (``heading="leg"``) is not.
-* The thesis' velocity estimates "mirror the true signals" (6.5.1) because its path generator
-  was written for a horizontal x / vertical y axis. Here every derivative is in {n} and is
-  tested against finite differences and against paths going North, East, South and West.
-
-Main API
---------
-:class:`BezierParams`  Table 6.5.1 defaults and cse1's switches (method, heading, corridor);
-                       ``BezierParams.thesis()`` for the thesis' leg heading (5.2.6).
-:class:`BezierPath`    the path (state: its segments), extendable WP by WP; ``eta_d(s)``,
-                       ``eta_d_s(s)``, ``eta_d_s2(s)``, ``eta_d_s3(s)``, ``evaluate(s)`` (all four),
-                       ``speed(s, u_ref)``, ``speed_profile(u_ref)``, curvature, arc length,
-                       ``sample(n)``, ``closest(points)``, ``deviation(track)`` (6.5.2).
-functions              :func:`bernstein`, :func:`bezier_point`, :func:`c3_next_points`,
-                       :func:`heading_derivatives`, :func:`corridor_breadth`,
-                       :func:`pragmatic_points`, :func:`leg_heading`, :func:`bisector_heading`.
+One septic Bezier curve (5.2.1)-(5.2.3) per WP segment, joined C^3 at the WPs ((5.2.7), third
+row corrected), kept in straight corridors (5.2.8), the free control points placed
+pragmatically (5.2.9)-(5.2.10) or by optimisation (5.2.11): the hybrid parametric path (2.2.4)
+eta_d(s) = [x_d, y_d, psi_d], psi_d = atan2(y_d^s, x_d^s) (5.2.4), with the speed assignment
+v_d(s, t) = U_ref(t) / |p_d^s(s)| (2.2.6a) that the maneuvering controller (5.3, App. B) follows.
+:class:`BezierParams`: Table 6.5.1's defaults and cse1's switches (``method`` "pragmatic",
+"brute" or "slsqp"; ``heading`` "bisector" or the thesis' "leg", ``BezierParams.thesis()``).
+:class:`BezierPath`: the path, extendable WP by WP (``eta_d(s)`` to ``eta_d_s3(s)``,
+``evaluate``, ``speed``, ``speed_profile``, curvature, ``closest``, ``deviation`` (6.5.2)).
+Functions: :func:`bernstein`, :func:`bezier_point`, :func:`c3_next_points`,
+:func:`heading_derivatives`, :func:`corridor_breadth`, :func:`pragmatic_points`,
+:func:`leg_heading`, :func:`bisector_heading`. Frames: x North, y East, psi from North towards
+East, wrapped to [-pi, pi); kappa > 0 turns to starboard. Derivations, differences: ``docs/bezier.md``.
 """
 
 from __future__ import annotations
@@ -170,7 +110,7 @@ class BezierParams(Params):
         Scaling factor of the pragmatic placement (5.2.9) (Table 6.5.1a: 6), >= 1.
     delta_min : float
         Cap on delta in (5.2.10) [m] (Table 6.5.1a: "delta_min" = 2 m; read as the delta_c of
-        (5.2.10), see the module docstring).
+        (5.2.10), see ``docs/bezier.md``).
     n_ss : int
         Number of feasible candidates of the brute-force optimisation (Table 6.5.1b: 40).
     delta_max : float

@@ -1,59 +1,17 @@
 """The BINN guidance map: the shunting model of Yang & Meng on a grid (thesis 4.1.1, 4.2.1).
 
-A bio-inspired neural network (BINN) has one neuron per grid cell. Its activity x_i follows the
-shunting equation of Yang & Meng (2001), eq. (4.1.1) of Fleischer (2020),
-
-    dx_i/dt = -A x_i + (B - x_i) ([I_i]^+ + sum_j w_ij [x_j]^+) - (D + x_i) [I_i]^-,     (4.1.1)
-
-with [a]^+ = max(a, 0), [a]^- = max(-a, 0), the external input (4.1.2)
-
-    I_i = +kappa at the target, -kappa at an obstacle, 0 otherwise,                     (4.1.2)
-
-and lateral weights (4.1.3)-(4.1.4) w_ij = mu / d_ij for 0 < d_ij < r0 (else 0), where d_ij is
-the infinity-norm distance (4.2.4) between the cell centres **in metres**:
-d_ij = max(|x_i - x_j|, |y_i - y_j|) = max(|p| dX, |q| dY) for a cell offset (p, q). The
-shunting terms keep x in [-D, B]. Targets are the peaks of x, obstacles its valleys.
-
-The minimisation landscape (4.2.1)
-----------------------------------
-The thesis plans on the *minimisation* landscape: the target the global minimum, obstacles
-maxima, z > 0 marks an obstructed cell (4.2.6). cse1 computes it as the **exact negation** of
-(4.1.1): z = -x. With the inputs of (4.2.2), J = -I (+kappa at obstacles, -kappa at the
-target), z obeys
-
-    dz_i/dt = -A z_i - (B + z_i) ([J_i]^- + sum_j w_ij [z_j]^-) + (D - z_i) [J_i]^+,     (4.2.1, corrected)
-
-so z lies in [-B, D], the target settles near -B kappa / (A + kappa) and obstacles near
-+D kappa / (A + kappa). **(4.2.1) as printed is wrong** (``ERRATA.md``): it swaps B and D but
-keeps the [.]^+/[.]^- of (4.1.1), -A z - (D + z)([J]^+ + sum w [z_j]^+) + (B - z)[J]^-.
-There an obstacle (J = +kappa) drives z towards -D, i.e. obstacles settle *negative* and the
-target positive — the opposite of 4.2.1's text and of 4.2.6 — and a positive neighbour pushes
-a cell down instead of up. :func:`minimisation_rhs` is the corrected form; the tests check
-that z = -x is its fixed point and that the printed form puts obstacles below zero.
-
-Parameters: why cse1's default mu is not Table 4.2.1's
-------------------------------------------------------
-With Table 4.2.1 (A = 10, B = D = 1, mu = 10, kappa = 10, r0 = 2 max(dX, dY)) on the thesis'
-3 m grid each free neuron has 8 neighbours of weight mu/3, so sum_j w_ij = 26.7 > A: the
-free-space activity saturates (x -> 0.625 everywhere, far from the target as near it), the
-target is no longer the extremum when it sits in a corner (as in the thesis' scenario), and an
-isolated obstacle cell in saturated water settles at x = +0.15 (z = -0.15 < 0: "free" by 4.2.6).
-Two conditions give a proper landscape (proved in ``docs/binn.md``):
-
-1. B * sum_j w_ij < A ("loop gain" < 1): every free cell with x > 0 has a neighbour of strictly
-   larger activity, so the target is the only maximum of x (the only minimum of z) and
-   steepest descent on z from any reachable cell ends at the target; the steady state is
-   unique and the fixed-point iteration a contraction;
-2. B^2 * sum_j w_ij < D kappa: obstacle cells stay below zero in x (z > 0) whatever their
-   neighbours do.
-
-cse1's default mu = 1 (loop gain 0.27 on the 3 m grid) satisfies both with margin;
-:meth:`BINNParams.thesis` gives Table 4.2.1 unchanged. See ``docs/binn.md`` for the numbers
-and the effect of mu and A.
-
-Grid convention (everywhere in cse1): ``grid[i, j]`` is the cell centred at
-((i + 1/2) dX, (j + 1/2) dY), x North, y East; SI units. Time t is in seconds and A, kappa and
-the weights in 1/s (the thesis lists them without units).
+One neuron per grid cell; its activity x follows the shunting equation (4.1.1) with the input
+(4.1.2) (+kappa at the target, -kappa at obstacles) and the lateral weights (4.1.3)-(4.1.4),
+w_ij = mu / d_ij for 0 < d_ij < r0, d_ij the infinity-norm distance (4.2.4) in metres.
+:class:`BINN` gives the minimisation landscape of 4.2.1 as z = -x (target the minimum, z > 0 an
+obstructed cell, 4.2.6): :meth:`BINN.steady_state`, and :meth:`BINN.evolve` for a moving map.
+(4.2.1) as printed is wrong (ERRATA.md); :func:`minimisation_rhs` is the corrected form. With
+Table 4.2.1 (mu = 10) the loop gain B sum_j w_ij / A is 2.67 on the 3 m grid and free water
+saturates; a proper landscape needs it below 1 (and B^2 sum_j w_ij < D kappa), so cse1's
+default is mu = 1 (loop gain 0.27, :attr:`BINN.sound`); :meth:`BINNParams.thesis` keeps Table
+4.2.1. Also :func:`weight_kernel`, :func:`external_input`, :func:`shunting_rhs`,
+:func:`euler_step`. Grid: ``grid[i, j]`` centred at ((i + 1/2) dX, (j + 1/2) dY), x North,
+y East; t in s; A, kappa and the weights in 1/s. Proofs and numbers: ``docs/binn.md``.
 """
 
 from __future__ import annotations
@@ -398,7 +356,7 @@ def minimisation_rhs(z: np.ndarray, J: np.ndarray, kernel: np.ndarray, params: B
     dz/dt = -A z - (B + z)([J]^- + sum_j w_ij [z_j]^-) + (D - z)[J]^+, with J of (4.2.2)
     (+kappa at obstacles, -kappa at the target). Equal to -shunting_rhs(-z, -J): z = -x.
     (4.2.1) as printed has (D + z) and (B - z) with [J]^+, [z_j]^+ and [J]^- — wrong, see the
-    module docstring.
+    ``docs/binn.md``.
     """
     z = _grid(z, "z")
     J = _grid(J, "J", z.shape)
@@ -476,7 +434,7 @@ class BINN:
     r0 : float
         Receptive-field radius used [m].
     loop_gain : float
-        B sum_j w_ij / A (< 1 for a proper landscape, see the module docstring).
+        B sum_j w_ij / A (< 1 for a proper landscape, see ``docs/binn.md``).
     iterations : int
         Iterations of the last :meth:`steady_state` (0 before the first).
     time : float

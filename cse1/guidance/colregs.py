@@ -1,41 +1,17 @@
 """COLREGs encounter classification (thesis 2.1, Rules 13-15 and 17; 4.2.5).
 
 Given the poses and velocities of the ownship (OS) and one target ship (TS), :func:`classify`
-tells which rule of the road applies to the OS, following the geometric interpretation scheme
-of Tam and Bucknall (2010) as the thesis adopts it (4.2.5, Fig. 4.2.5): the encounter type is
-read off the relative heading (4.2.19) and the relative bearings of the two ships.
-:class:`EncounterTracker` holds a rule once it applies until the TS is past and clear
-(4.2.5, last paragraph; the "safe state" machine of Eriksen, Bitar, et al. 2020, ch. 4.2.1).
-
-Conventions
------------
-* {n}: x North, y East [m]; heading ``psi`` from North towards East [rad].
-* A pose is ``(x, y, psi)`` [m, m, rad]; a velocity is the NE-frame velocity ``(x_dot, y_dot)``
-  [m/s] (not body-frame), used for the range rate only.
-* Relative bearing of B seen from A: the direction of the line of sight A -> B measured from
-  A's bow, positive to starboard, wrapped to [-pi, pi) [rad]::
-
-      beta_AB = wrap(atan2(y_B - y_A, x_B - x_A) - psi_A)
-
-  ``beta`` is the bearing of the TS from the OS, ``alpha`` the bearing of the OS from the TS.
-* Relative heading (4.2.19): ``psi_rel = wrap(psi_2 - psi_1)``, psi_1 the OS heading,
-  psi_2 the TS heading.
-
-Overtaking on port / starboard
-------------------------------
-OT_p / OT_s name the side on which the OS (the overtaking vessel) passes the TS, i.e. the
-turn it makes (6.4.2: the initial conditions (9, 36, -pi/5) and (8, 36, -pi/8) "incite port and
-starboard turns, respectively"; Fig. 2.1.3 (b)):
-
-* ``OVERTAKING_PORT`` (OT_p): the OS comes up on the TS's *port* quarter (alpha < 0); it passes
-  along the TS's port side, turning to port, leaving the TS on its own starboard side.
-* ``OVERTAKING_STARBOARD`` (OT_s): the OS comes up on the TS's *starboard* quarter
-  (alpha > 0); it passes along the TS's starboard side, turning to starboard, leaving the TS on
-  its own port side.
-
-In both thesis OT scenarios the TS is fine on the OS's starboard bow (beta = +14 deg and
-+10 deg); only the side of the TS's stern the OS is on (alpha = -175 deg and +168 deg)
-separates them, which is why the split is on alpha.
+tells which rule of the road applies to the OS (an :class:`Encounter`: HO, GW, SO, OTp, OTs),
+following the geometric interpretation scheme of Tam and Bucknall (2010) as the thesis adopts
+it (4.2.5, Fig. 4.2.5): the type is read off the relative heading psi_rel = wrap(psi_2 - psi_1)
+(4.2.19) and the relative bearings beta (of the TS from the OS's bow) and alpha (of the OS from
+the TS's bow), positive to starboard, in [-pi, pi) (:func:`geometry`, :class:`Geometry`).
+:class:`EncounterTracker` holds a rule once it applies until the TS is past and clear (4.2.5;
+the "safe state" machine of Eriksen, Bitar, et al. 2020). :func:`avoidance_region` and
+:class:`RegionParams` give the avoidance regions of 4.2.5; grid helpers :func:`rectangle_cells`,
+:func:`disk_cells`, :func:`point_cells`, :func:`escape_corridor`. Poses (x, y, psi) in {n}: x North, y East,
+psi from North towards East [rad]; velocities in {n} [m/s]. OTp / OTs name the side on which the
+OS passes (split on alpha); the rules, regions and their sizes: ``docs/colregs.md``.
 """
 
 from __future__ import annotations
@@ -236,7 +212,7 @@ def geometry(os_pose, os_velocity, ts_pose, ts_velocity) -> Geometry:
     -------
     Geometry
         With Delta p = p_2 - p_1 and Delta v = v_2 - v_1: range |Delta p|, range rate
-        Delta p . Delta v / |Delta p|, the bearings (see the module docstring), psi_rel (4.2.19),
+        Delta p . Delta v / |Delta p|, the bearings (see ``docs/colregs.md``), psi_rel (4.2.19),
         tcpa = -Delta p . Delta v / |Delta v|^2 and dcpa = |Delta p + tcpa Delta v| (tcpa = 0,
         dcpa = range when Delta v = 0).
 

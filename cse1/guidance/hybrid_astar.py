@@ -1,72 +1,17 @@
 """Hybrid A* path search on the guidance grid (thesis 4.1.2, 4.2.2, 4.2.6, 6.4.1).
 
-Algorithm 4.1.1 of Fleischer (2020) in the continuous state (x, y, psi): nodes are continuous
-poses, the CLOSED set is kept per grid cell *and* discretised heading, obstructed cells are
-closed for every heading, and the search starts from the vessel's continuous pose. Children are
-made with motion primitives that always leave the current cell:
-
-``primitives="straight"``
-    three straight segments of the fixed length (4.2.7), d = sqrt(dX^2 + dY^2 + 1e-5), at the
-    relative angles 0 and +-beta (beta a multiple of the heading step; Fig. 6.4.2: 30 deg).
-``primitives="kinematic"``
-    three arcs (4.2.10)-(4.2.13): port and starboard on the turn radius R, and straight ahead
-    (R -> infinity), each grown until it reaches a neighbouring cell. The thesis grows the
-    central angle in steps d(theta) = dX / (12 |R|) (4.2.12); cse1 computes the first exit from
-    the cell **analytically** (the smallest root of the arc/line equation over the four cell
-    edges, crossing outwards) and ends the primitive ``exit_margin`` past it, so the child lies
-    in the neighbouring cell and the primitive is as short as the thesis' construction allows.
-    The end heading psi0 + theta stays continuous (the thesis rounds it to the heading grid,
-    which would kink the path between arcs); only the CLOSED key is rounded.
-
-Goal test: the search ends when a node within the acceptance radius r (Table 6.4.1: 0.5 m) is
-popped (Algorithm 4.1.1, line 3). Fixed primitives rarely land that close to a point -
-kinematic nodes all lie on cell edges, never within half a cell of a cell-centre goal - so
-near the goal one more primitive is tried that ends exactly on it (``goal_shot``): a segment
-within +-beta, or the arc tangent to the heading through the goal with curvature <= 1/R.
-
-Collision checking is **exact** for the whole primitive (segment or arc) and, for kinematic
-primitives, also for its chord (the piecewise linear WP path a LOS follower steers along).
-Corner rule: an obstructed cell is the *closed* rectangle North [i dX, (i+1) dX] x East
-[j dY, (j+1) dY]; a primitive that touches it anywhere - crossing its interior, grazing an
-edge, or passing through a corner point - collides. So a path never squeezes between two
-diagonally adjacent obstructed cells through their common corner, nor runs along an obstacle's
-edge. Contacts are decided with the cells inflated by ``contact_tol`` (1e-9 m): exact up to
-round-off, and never fooled by it. The workspace is the closed map rectangle; leaving it
-collides. :func:`primitive_cells` gives every touched cell (a supercover that includes corner
-and edge touches); its correctness rests on one fact: between two consecutive crossings of the
-(inflated) grid lines the set of cells containing the point cannot change, so the cells at the
-crossings and at the midpoints between them are all the cells.
-
-The thesis' own check (``collision="thesis"``) is kept to reproduce Fig. 6.4.2b: for straight
-segments the Bresenham-style test of (4.2.8)-(4.2.9) (the child cell and one point a cell back
-along the major axis), for arcs the cells of the points sampled every d(theta) (4.2.12). It
-misses cells a segment cuts near a corner (see :func:`thesis_segment_cells`).
-
-Heuristics (both lower bounds of the cost the search minimises, i.e. admissible):
-
-``heuristic="euclidean"``
-    h = max(0, |p_t - p_n| - r) (4.1.9); cost g = path length. The thesis uses |p_t - p_n|
-    itself, which overestimates by up to r because the search stops anywhere within the
-    acceptance radius r; subtracting r makes it admissible. It is also consistent.
-``heuristic="neural"``
-    4.2.2: (4.1.9) times the factor (1 + z_n)/2 of the neural activity z_n of the node's cell
-    (z in [-1, 1], so the factor is in [0, 1] and the estimate never exceeds (4.1.9)), plus a
-    penalty on changes of heading. The thesis adds the heading penalty to the *heuristic*,
-    which makes it inadmissible (it warns so). cse1 puts the penalty lambda * sum |d psi| into
-    the *path cost* g (like the MIP objective (4.2.18a)) and adds to h only an admissible part,
-    lambda times the least turn any path from the node must still make to reach the
-    acceptance disc (:func:`turn_lower_bound`). Both parts are lower bounds of the remaining
-    cost, so the neural heuristic is admissible for the cost it is used with; it is *not*
-    consistent (z changes from cell to cell), so with the closed set A* may return a path
-    that is not the cheapest one (hybrid A* is suboptimal anyway, 4.1.2).
-
-KPIs (4.2.6): path length, computation time (elapsed wall time of :func:`plan`), accumulated
-turns sum |d psi| along the final path, and nodes expanded; :mod:`cse1.systems.evaluation`
-tabulates them like Table 6.4.2 and draws search trees like Figs. 6.4.2/6.4.3. See
-``docs/hybrid_astar.md``.
-
-Conventions: x North, y East, psi from North towards East [rad]; ``grid[i, j]`` is the cell
-centred at ((i + 1/2) dX, (j + 1/2) dY); SI units.
+:func:`plan` runs Algorithm 4.1.1 in the continuous state (x, y, psi), CLOSED per grid cell and
+heading bin, and returns a :class:`PlanResult` (waypoints, primitives, search tree, the KPIs of
+4.2.6); parameters :class:`HybridAStarParams`. Primitives: ``"straight"`` segments of length
+(4.2.7) at 0 and +-beta, or ``"kinematic"`` arcs (4.2.10)-(4.2.13) on the turn radius, ended
+just past their analytic cell exit; near the goal a ``goal_shot`` ends on it. Collisions are
+checked exactly for the whole segment or arc (:func:`primitive_cells`, :func:`primitive_collides`)
+under the corner rule: an obstructed cell is a closed rectangle, so touching its edge or corner
+collides; ``collision="thesis"`` keeps (4.2.8)-(4.2.9) (:func:`thesis_segment_cells`).
+Heuristics: ``"euclidean"``, (4.1.9) minus the acceptance radius, and ``"neural"`` (4.2.2), its
+turn penalty in the path cost and :func:`turn_lower_bound` in h (both admissible).
+:mod:`cse1.systems.evaluation` gives Table 6.4.2. Frames: x North, y East, psi from North towards
+East; ``grid[i, j]`` centred at ((i + 1/2) dX, (j + 1/2) dY). Docs: ``docs/hybrid_astar.md``.
 """
 
 from __future__ import annotations
@@ -155,7 +100,7 @@ class HybridAStarParams(Params):
     check_chords : bool
         Kinematic primitives: also require the chord (the WP path segment) to be free.
     collision : {"exact", "thesis"}
-        "exact": the whole primitive against the closed obstructed cells (module docstring).
+        "exact": the whole primitive against the closed obstructed cells (``docs/hybrid_astar.md``).
         "thesis": the Bresenham-style check of (4.2.8)-(4.2.9) for segments and the sampled
         cells of (4.2.12) for arcs (reproduces Fig. 6.4.2b; can cut obstructed cells).
     max_expansions : int
@@ -851,7 +796,7 @@ def plan(
         straight-ahead line, each to the cell exit (4.2.10)-(4.2.13).
     heuristic : {"euclidean", "neural"}
         (4.1.9) with path-length cost, or the neural-activity variant with heading-change
-        penalty (4.2.2; needs ``activity``). Both admissible (module docstring).
+        penalty (4.2.2; needs ``activity``). Both admissible (``docs/hybrid_astar.md``).
     activity : (nx, ny) array, optional
         Neural activity z of the minimisation landscape (4.2.1), in [-1, 1]; values outside are
         clipped for the factor (1 + z)/2.

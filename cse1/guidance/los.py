@@ -1,49 +1,16 @@
 """Line-of-sight (LOS) path following along a list of waypoints (Fleischer 2020, 5.4).
 
-The thesis tests its path planners with "a simple LOS path-following law" after Fossen (2011,
-pp. 258-265): lookahead-based steering along the straight segment from the last visited
-waypoint p_k to the next one p_{k+1}, in the absence of current::
-
-    psi_d(e) = psi_p + psi_r(e)                                          (5.4.1a)
-    psi_p    = atan2(y_{k+1} - y_k, x_{k+1} - x_k)                       (5.4.1b)
-    psi_r(e) = atan(-e / Delta) = atan(-k_p e),   k_p = 1 / Delta > 0    (5.4.1c)
-    [s, e]^T = R_p(psi_p)^T (p - p_k)                                    (5.4.2)
-    (x_{k+1} - x)^2 + (y_{k+1} - y)^2 <= r_{k+1}^2                       (5.4.3)
-
-Conventions
------------
-* {n}: x North, y East [m]; headings from North towards East [rad]; so (5.4.1b) is
-  ``atan2(dy_East, dx_North)``. Desired headings are wrapped to [-pi, pi).
-* R_p(psi_p) = [[cos, -sin], [sin, cos]] (psi_p), so (5.4.2) reads
-  ``s =  cos(psi_p) dx + sin(psi_p) dy`` (along-track, from p_k towards p_{k+1}) and
-  ``e = -sin(psi_p) dx + cos(psi_p) dy`` (cross-track), with (dx, dy) = p - p_k.
-  e > 0 when the boat is on the **starboard** side of the path (East of a North-going segment,
-  South of an East-going one); then psi_r < 0 turns it to port, back onto the path, and vice
-  versa: (5.4.1c) steers the boat back for either sign. |psi_r| < pi/2 always.
-* s is measured from p_k (as (5.4.2) defines it; the thesis' text calls it "the along-track
-  distance to the next WP", which is L - s for a segment of length L).
-
-Parameters (:class:`LOSParams`)
--------------------------------
-* lookahead Delta = 3.0 m: the thesis gives no value; about 2.7 hull lengths (L = 1.105 m),
-  the value :func:`cse1.control.autopilot.follow_waypoints` uses.
-* acceptance r = 0.5 m: Table 6.4.1 ("stricter than the value suggested by Fossen (2011)",
-  twice the vessel length).
-
-Where this differs from the thesis
-----------------------------------
-* **Pass rule** (``pass_switching=True``, default): a waypoint also counts as reached once the
-  boat is past it along its segment, s >= L. With the circle (5.4.3) alone, a boat that misses
-  the 0.5 m circle (after a sharp turn, a replanned path, a disturbance) never reaches the
-  waypoint: LOS keeps steering along the extended segment (or, with pure pursuit, the boat
-  orbits the waypoint). ``pass_switching=False`` gives the thesis' rule.
-* **Zero-length segments** (a waypoint equal, within :data:`MIN_SEGMENT_LENGTH`, to the start of
-  its segment) have no path-tangential angle. The pure functions raise
-  :class:`~cse1.errors.InputError` for them; :class:`LOSGuidance` counts such a waypoint as
-  reached the moment its segment becomes active (it is where the previous one was reached).
-
-The speed is not part of LOS; :func:`turning_speed` is an optional helper (not in the thesis)
-that slows the boat down while its heading is far from the desired one.
+The thesis' "simple LOS path-following law" after Fossen (2011): lookahead-based steering along
+the straight segment from the last visited waypoint p_k to the next one p_{k+1}, without
+current: psi_d = psi_p + atan(-e / Delta) (5.4.1a, c), psi_p = atan2(y_{k+1} - y_k,
+x_{k+1} - x_k) (5.4.1b), [s, e]^T = R_p(psi_p)^T (p - p_k) (5.4.2), switching in the circle of
+acceptance (5.4.3). Pure functions :func:`path_tangential_angle`, :func:`along_cross_track`,
+:func:`los_heading`, :func:`in_acceptance`; :class:`LOSGuidance` manages the waypoints
+(:class:`LOSParams`: lookahead 3 m, acceptance 0.5 m of Table 6.4.1), and beyond the thesis a
+waypoint also counts as reached once passed along its segment (``pass_switching``);
+:func:`turning_speed` is an optional speed helper (not in the thesis). Frames: x North, y East,
+headings from North towards East, wrapped to [-pi, pi); e > 0 on the starboard side of the
+path; s is measured from p_k. Signs, the pass rule, zero-length segments: ``docs/los.md``.
 """
 
 from __future__ import annotations
@@ -101,7 +68,7 @@ class LOSParams(Params):
         Radius r of the circle of acceptance (5.4.3) [m], > 0 (Table 6.4.1).
     pass_switching : bool, default True
         Also switch to the next waypoint once the boat is past the active one along its segment
-        (s >= L). Not in the thesis (see the module docstring); False gives the thesis' rule.
+        (s >= L). Not in the thesis (see ``docs/los.md``); False gives the thesis' rule.
     """
 
     lookahead: float = 3.0

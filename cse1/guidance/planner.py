@@ -98,7 +98,7 @@ class PlannerParams(Params):
     replan_on_waypoint : bool, default True
         Replan when the first forwarded WP is reached (the thesis' loop).
     replan_interval : float or None, default None  [s]
-        Replan at least this often (None: only on the triggers in the module docstring).
+        Replan at least this often (None: only on the triggers in ``docs/colregs.md``).
     binn_mode : {"steady", "evolve"}
         "steady" (the thesis, 4.2.1): at each update the network is iterated from its last
         state to the steady state (quasi-static between updates; with the default mu = 1 the
@@ -126,7 +126,7 @@ class PlannerParams(Params):
         than this margin (replanning from a slightly different pose must not flip the route;
         a blocked plan or a change of rules always replans).
     evade_distance : float, default 2 L = 2.21  [m]
-        Margin added to the two disks for the DP threat test (module docstring, 7): a stopped
+        Margin added to the two disks for the DP threat test (``docs/colregs.md``, 7): a stopped
         OS evades a TS whose CPA with it would be closer than the two radii plus this.
     threat_horizon : float, default 60.0  [s]
         How far ahead the DP threat test looks (time to that CPA). Long, because a stopped

@@ -1,35 +1,15 @@
 """The world the own ship (OS) moves in: static obstacle cells and moving target ships (TS).
 
-Thesis (Fleischer 2020) 4.2.4 and 6.4: the workspace is a grid of static obstacle cells
-(Table 6.4.1: 42 x 42 m, 3 x 3 m cells), and each TS is "conservatively modeled as a disk
-defined by a radius and center coordinates", moving along a straight line at constant speed
-(6.4.2) or with a random heading (6.4.3). The OS sees a TS when it is inside the detection
-region R_d, a disk of radius r_d = 20 m around the OS (Table 6.4.1).
-
-Conventions
------------
-* {n}: x North, y East [m]; heading ``psi`` from North towards East [rad].
-* ``obstacles[i, j]`` is the cell centred at ((i + 1/2) dX, (j + 1/2) dY).
-* Time advances in elementary steps of h = 0.01 s (Table 6.4.1).
-
-TS motion (per TS, speed U_ts, elementary step h)
--------------------------------------------------
-* ``"straight"``: exact, p(t) = p0 + U_ts t (cos psi0, sin psi0), for any t.
-* ``"random_walk"`` (6.4.3): "The heading of the object is allowed to vary within +-1.0 degrees
-  at each time step, and the actual heading change is determined by MATLAB's rand function",
-  i.e. a continuous uniform draw. Implemented, for k = 0, 1, ...::
-
-      p_{k+1}   = p_k + h U_ts (cos psi_k, sin psi_k)      (forward Euler)
-      psi_{k+1} = psi_k + delta (2 u_k - 1),  u_k ~ U[0, 1)  (so dpsi ~ U[-delta, delta))
-
-  with delta = 1 deg by default. Each change has mean 0 and variance delta^2 / 3, so after n
-  steps psi_n - psi_0 has mean 0 and variance n delta^2 / 3. Between elementary steps (time not
-  a multiple of h) the position is interpolated along psi_k (the same Euler step).
-  Each TS draws from its own numpy Generator, spawned from the world's seed
-  (``SeedSequence(seed).spawn``), so the walk is reproducible for a seed and does not depend on
-  how total time is chunked into :meth:`World.step` calls.
-
-TS leave the workspace freely (there is no boundary handling); obstacles do not affect them.
+Thesis 4.2.4 and 6.4: the workspace is a grid of static obstacle cells (Table 6.4.1: 42 x 42 m,
+3 x 3 m cells), and each TS is a disk moving along a straight line at constant speed (6.4.2)
+or with a random heading (6.4.3); the OS sees a TS inside the detection region R_d, a disk of
+radius r_d = :data:`DETECTION_RADIUS` = 20 m. :class:`World` holds both and steps the TS in
+elementary steps h = :data:`H` = 0.01 s; :class:`TargetShipSpec` is one TS (motion one of
+:data:`MOTIONS`: "straight", exact, or "random_walk", a seeded uniform heading change of at
+most +-1 deg per step h); :func:`thesis_target_ship` gives the TS of 6.4.2
+(:data:`THESIS_TARGET_SHIPS`). Frames: {n} x North, y East [m], psi from North towards East
+[rad]; ``obstacles[i, j]`` is the cell centred at ((i + 1/2) dX, (j + 1/2) dY). The random
+walk, its seeding and statistics: ``docs/world.md``.
 """
 
 from __future__ import annotations

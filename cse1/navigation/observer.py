@@ -1,31 +1,16 @@
 """The nonlinear passive observer (thesis 5.1, after Værnø and Skjetne 2017) and its measurements.
 
-Model (3.2.1) copied with injection terms, eta_bar = y - eta_hat (heading wrapped)::
-
-    eta_hat_dot = R(psi) nu_hat + L1 eta_bar                               (5.1.1a)
-    M nu_hat_dot = -D nu_hat + R(psi)^T b_hat + R(psi)^T L2 eta_bar + tau   (5.1.1b)
-    b_hat_dot = L3 eta_bar                                                  (5.1.1c)
-
-with psi the measured heading (5.1: accurate heading, R(y3) = R(psi)). b is a bias in {n}
-[N, N, N m]. The error dynamics (5.1.2) are uniformly globally asymptotically stable if
-(Værnø and Skjetne 2017; thesis 5.1):
-
-1. D + D^T >= 0,
-2. L1, L2, L3 symmetric positive definite,
-3. L1 L3 = L3 L1,
-4. L1 L2 + L2 L1 - 2 L3 > 0 and L3^-1 L1 - L2^-1 > 0.
-
-:func:`gain_conditions` checks them. The thesis' gains (6.5.1: L1 = I, L2 = diag(0.1, 0.1, 0.02),
-L3 = diag(0.1, 0.1, 0.05)) violate 4 (for diagonal gains both read l1 l2 > l3: 0.1 = 0.1 in
-surge and sway, 0.02 < 0.05 in yaw), and CSEI's linear damping of Table A.2 violates 1 (its
-sway-yaw block is indefinite). cse1's defaults satisfy 2-4; for 1 the observer's design model
-uses the symmetric part of D raised to positive semi-definite (:func:`observer_model`), and the
-tests show convergence on the MuJoCo physics, which has the full nonlinear damping.
-
-When a measurement drops out (``y=None``) the observer dead-reckons: (5.1.1) without injection
-(3.3).
-
-Frames: {n} x North, y East, psi from North towards East; nu in {b} (x forward, y starboard).
+:class:`PassiveObserver` is the design model (3.2.1) copied with injection terms (5.1.1a-c),
+eta_bar = y - eta_hat (heading wrapped), R(psi) at the measured heading, estimating eta_hat,
+nu_hat and the bias b_hat in {n} [N, N, N m]; without a measurement (``y=None``) it dead-reckons
+(3.3). Gains :class:`ObserverGains` (L1, L2, L3); the error dynamics (5.1.2) are UGAS if
+(1) D + D^T >= 0, (2) L1, L2, L3 are symmetric positive definite, (3) L1 L3 = L3 L1 and
+(4) L1 L2 + L2 L1 - 2 L3 > 0 and L3^-1 L1 - L2^-1 > 0, which :func:`gain_conditions` checks.
+The thesis' gains (6.5.1) violate 4 and Table A.2's damping violates 1; cse1's default gains
+satisfy 2-4, and :func:`observer_model` raises the symmetric part of D to positive
+semi-definite. :class:`GNSSCompass` makes the noisy measurements of 6.5.1 (seeded, a rate,
+dropouts). Frames: {n} x North, y East, psi from North towards East; nu in {b} (x forward,
+y starboard). Docs: ``docs/observer.md``.
 """
 
 from __future__ import annotations
@@ -83,7 +68,7 @@ class ObserverGains(Params):
 
 
 def gain_conditions(gains: ObserverGains, D=None) -> dict[str, bool]:
-    """The stability conditions of 5.1 (list in the module docstring), each True or False.
+    """The stability conditions of 5.1 (list in ``docs/observer.md``), each True or False.
 
     Keys: "D + D^T >= 0" (only if D is given), "L1, L2, L3 symmetric positive definite",
     "L1 L3 = L3 L1", "L1 L2 + L2 L1 - 2 L3 > 0", "L3^-1 L1 - L2^-1 > 0".

@@ -1,34 +1,16 @@
 """Ocean current: an irrotational surface current, constant or slowly varying (thesis 3.1.1).
 
-The thesis brings currents into the model through the relative velocity (3.1.2),
-nu_r = nu - nu_c, with an irrotational current nu_c = [u_c, v_c, 0]^T in {b}. A surface current
-is given in the North-East frame {n} by its speed V_c [m/s] and the direction beta_c [rad] it
-flows *towards*, measured from North towards East (beta_c = 0: the water moves North;
-beta_c = pi/2: it moves East):
-
-    v_c^n = V_c [cos beta_c, sin beta_c]^T                   (in {n}, x North, y East)
-    nu_c  = R(psi)^T [v_c^n ; 0]                             (in {b}, (A.5))
-
-:class:`Current` holds V_c and beta_c, by default constant. With a standard deviation on the
-speed or the direction it becomes slowly varying: each is a first-order Gauss-Markov process
-(Fossen 2021, ch. 10)
-
-    x_dot + x / T = w,   V_c = clip(V_mean + x_V, V_min, V_max),
-                         beta_c = clip(beta_mean + x_beta, beta_min, beta_max)
-
-with w zero-mean Gaussian white noise of intensity 2 sigma^2 / T, so that x is stationary with
-standard deviation sigma and correlation time T. The process starts at the mean (x(0) = 0).
-It is sampled exactly (x_{k+1} = a x_k + sigma sqrt(1 - a^2) xi_k, a = exp(-h / T)) on a grid of
-step h = ``grid_step``, from the seed alone, and joined by a monotone piecewise-cubic Hermite
-interpolant (Fritsch-Carlson slopes, zero slope at t = 0). So V_c(t) and beta_c(t) are
-continuously differentiable functions of time that can be evaluated at any t >= 0 (MuJoCo's RK4
-stage times included), never leave their bounds (a monotone cubic stays between its nodes), and
-are the same for every object with the same fields, in whatever order times are asked for: the
-grid is generated in fixed blocks as far as needed and is never changed once made.
-
-Frames and units as everywhere in cse1: {n} with x North, y East; {b} with x forward, y to
-starboard; SI units, radians; time in seconds of simulation time (t = 0 at
-:meth:`cse1.Simulator.reset`).
+The thesis brings currents in through the relative velocity nu_r = nu - nu_c (3.1.2), with an
+irrotational current nu_c = [u_c, v_c, 0]^T in {b}. :class:`Current` gives it in {n} by its speed
+V_c [m/s] and the direction beta_c [rad] it flows *towards*, from North towards East (0: the
+water moves North, pi/2: East): v_c^n = V_c [cos beta_c, sin beta_c]^T, and
+nu_c = R(psi)^T [v_c^n; 0] (A.5) (:meth:`Current.velocity_ne`, :meth:`Current.velocity_body`).
+By default constant; with a standard deviation on the speed or the direction each is a seeded,
+bounded first-order Gauss-Markov process (Fossen 2021, ch. 10), sampled exactly on a grid and
+joined by a monotone C^1 cubic, so it can be evaluated at any t >= 0 (MuJoCo's RK4 stages
+included) and is the same for the same fields in whatever order times are asked for. Frames:
+{n} x North, y East; {b} x forward, y starboard; SI units, radians; t = 0 at
+:meth:`cse1.Simulator.reset`. The model and the process: ``docs/current.md``.
 """
 
 from __future__ import annotations

@@ -1,21 +1,12 @@
 """The one place where cse1's North-East frames meet MuJoCo's z-up world.
 
-cse1 speaks the thesis' frames (section 2.1): the North-East(-Down) frame {n}, x North,
-y East, z down, heading psi from North towards East; the body frame {b}, x forward,
-y starboard, z down. MuJoCo's world is z-up; cse1 maps it as
-
-=================  =====================  ==========================
-quantity           {n} / {b} (cse1)       MuJoCo
-=================  =====================  ==========================
-world point        (x_N, y_E, z_D)        (x_N, -y_E, -z_D)   x North, y West, z up
-body vector        (fwd, stbd, down)      (fwd, -stbd, -down) x forward, y port, z up
-generalised coord  eta = (x, y, psi)      qpos of joints north, east, yaw
-=================  =====================  ==========================
-
-The MJCF joints are laid out (slide +x, slide -y, hinge about -z) so that the qpos of the
-hull is eta itself and its qvel is eta_dot; the functions below are the only conversions
-between the two conventions and are used by the simulator and the renderer alike.
-Every mapping here is its own inverse.
+cse1 speaks the thesis' frames (section 2.1): the North-East(-Down) frame {n}, x North, y East,
+z down, heading psi from North towards East; the body frame {b}, x forward, y starboard, z down.
+MuJoCo's world is z-up: a world point (x_N, y_E, z_D) is (x_N, -y_E, -z_D) there (x North,
+y West, z up) and a body vector (fwd, stbd, down) is (fwd, -stbd, -down). The MJCF joints
+(slide +x, slide -y, hinge about -z) make the hull's qpos eta = (x, y, psi) itself and its qvel
+eta_dot. The functions here are the only conversions between the two conventions, used by the
+simulator and the renderer alike; every mapping is its own inverse. Docs: ``docs/physics.md``.
 """
 
 from __future__ import annotations

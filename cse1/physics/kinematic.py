@@ -1,38 +1,16 @@
 """A kinematic vessel: the thesis' transit kinematics (2.1.2) with a heading and speed loop.
 
-Fleischer (2020), 2.1.2: in transit, U ~ u (no sway) and, without current, the course equals
-the heading, so the kinematics (2.1.1) reduce to::
-
-    p_dot   = U [cos psi, sin psi]^T                                     (2.1.2a)
-    psi_dot = r                                                          (2.1.2b)
-
-:class:`KinematicVessel` drives this model with a desired heading psi_d and surge speed u_d
-(what the LOS guidance of 5.4, :mod:`cse1.guidance.los`, produces), for fast planning studies and Monte
-Carlo runs without the hydrodynamics of :mod:`cse1.physics.sim`:
-
-* yaw rate, held over each time step dt (zero-order hold, sampled at the step's start)::
-
-      r_k = clip(k_psi * wrap(psi_d - psi_k), -r_max, r_max),  r_max = U_min / R
-
-  with R the minimum turn radius and U_min the smallest speed during the step, so the radius
-  of the track U / |r| is never below R (a vessel at rest cannot turn);
-* surge speed, a first-order lag ``T_u u_dot = u_d - u`` (T_u = 0: u jumps to u_d at the start
-  of the step);
-* both integrated **exactly** over the step: with r constant, psi(t) = psi_k + r t, and the
-  position is the integral of u(t) e^{i psi(t)} in closed form (an arc of a circle when u is
-  constant: x += U dt sinc(r dt / 2) cos(psi_k + r dt / 2), likewise y with sin).
-
-Conventions as everywhere in cse1: {n} with x North, y East, psi from North towards East
-[rad] (psi is continuous, not wrapped); body velocity nu = (u, v, r) with v = 0; SI units.
-
-Parameters (:class:`KinematicParams`)
--------------------------------------
-* turn_radius R = 2.368 m: the radius of the hybrid A* kinematic primitives,
-  :data:`cse1.physics.vessel.TURN_RADIUS` = R_min / 0.7 with R_min = 3/2 L
-  (Fig. 6.4.3, 6.5), so a vessel driven by LOS can fly the planner's arcs;
-* heading_gain k_psi = 1.0 1/s, speed_time_constant T_u = 1.0 s: not in the thesis (its
-  kinematic simulations assume the heading and the speed are followed); chosen so the heading
-  error of a small step decays in ~1 s, fast against the LOS bandwidth U / Delta ~ 0.07 1/s.
+p_dot = U [cos psi, sin psi]^T (2.1.2a), psi_dot = r (2.1.2b): in transit U ~ u (no sway) and,
+without current, the course is the heading. :class:`KinematicVessel` drives it with a desired
+heading psi_d and surge speed u_d (what :mod:`cse1.guidance.los` produces), for planning
+studies and Monte Carlo runs without the hydrodynamics of :mod:`cse1.physics.sim`: the yaw rate
+r = clip(k_psi wrap(psi_d - psi), +-U_min / R), held over each step, so the track's radius is
+never below the turn radius R (a vessel at rest cannot turn); the surge speed a first-order lag
+T_u u_dot = u_d - u; both integrated exactly over the step (an arc when u is constant).
+:class:`KinematicParams`: R = :data:`DEFAULT_TURN_RADIUS` (the hybrid A* arcs' R_min / 0.7 =
+2.368 m, Fig. 6.4.3), k_psi = 1 1/s and T_u = 1 s (not in the thesis); :class:`KinematicRun`
+is a logged run. Frames: x North, y East, psi from North towards East [rad] (continuous, not
+wrapped); nu = (u, 0, r); SI units. The step in closed form and its tests: ``docs/los.md``.
 """
 
 from __future__ import annotations
@@ -155,7 +133,7 @@ class KinematicVessel:
 
     Notes
     -----
-    Per step (see the module docstring): u follows u_d with the exact first-order lag; the yaw
+    Per step (see ``docs/los.md``): u follows u_d with the exact first-order lag; the yaw
     rate r = clip(k_psi wrap(psi_d - psi), +-min(u_start, u_end) / R) is held over the step;
     position and heading are integrated in closed form. The heading error is wrapped, so the
     vessel turns the short way round. The per-step work is scalar ``math`` (no numpy): of the

@@ -1,30 +1,16 @@
 """Standard manoeuvring trials of CSEI on the MuJoCo physics: turning circle and zig-zag.
 
-The trials follow the ITTC definitions (ITTC Recommended Procedure 7.5-04-02-01, "Full scale
-manoeuvring trials"; IMO MSC.137(76) for the figures), measured on the track of the body
-origin CO (``eta[:2]``; the CG lies ``x_g`` ahead of it). Every figure is computed in the frame
-of the *approach course*: the heading at the moment the turn input is applied (the "execute"),
-so the results do not depend on the initial heading or position, and turns to port are
-measured like turns to starboard (distances positive to the side of the turn).
-
-CSEI has no rudder
-------------------
-A ship's rudder makes a yaw moment (and a small side force) proportional to its angle. CSEI
-steers with its thrusters, so here the *rudder* is a **pure yaw moment** ``N`` [N m] made by a
-thruster couple, with no net side force:
-
-* the bow thruster pushes to starboard with ``F``,
-* each VSP adds ``-F/2`` to its lateral (y) component, i.e. pushes to port at the stern,
-
-so that ``Y = F - F = 0`` and ``N = F (x_BT - x_VSP) = 0.8449 F`` [N m] with the positions of
-Table 6.2.1b. A positive moment turns the boat to starboard (heading increasing). The
-forward drive (the "engine setting") is the total forward thrust ``X`` [N], shared equally by
-the two VSPs, and is held constant through the trial as a ship holds its propeller rpm. See
-:func:`thruster_command`; a command beyond the thrust limits is rejected, never silently
-saturated.
-
-Heading deviations and turning angles are continuous (unwrapped) radians; the figures carry
-their units in their names where a unit could be unclear (``*_deg``) and are SI otherwise.
+:func:`turning_circle` and :func:`zigzag` run the trials (results :class:`TurningCircleResult`,
+:class:`ZigZagResult`); :func:`turning_figures` and :func:`zigzag_figures` measure them with
+the ITTC definitions (:class:`TurningFigures`, :class:`ZigZagFigures`) on the track of the body
+origin CO, in the frame of the approach course (the heading at the "execute"), so port turns
+are measured like starboard ones. CSEI has no rudder: the *rudder* is a pure yaw moment N
+[N m] of a bow-thruster/VSP couple with no net side force, N = F (x_BT - x_VSP) = 0.8449 F with
+Table 6.2.1b, and the forward drive is the total forward thrust X shared by the VSPs
+(:func:`thruster_command`, which rejects commands beyond the thrust limits, never silently
+saturating; :func:`max_turn_moment`, :func:`steady_surge_speed`). Angles are continuous
+radians, ``*_deg`` in degrees; SI otherwise. Definitions and the demo's figures:
+``docs/manoeuvres.md``.
 """
 
 from __future__ import annotations
@@ -115,7 +101,7 @@ def _check_sim(sim) -> tuple[Simulator, bool]:
 
 
 def _couple_arm(B: np.ndarray) -> float:
-    """Yaw moment per newton of the bow-thruster/VSP couple [N m / N] (see module notes)."""
+    """Yaw moment per newton of the bow-thruster/VSP couple [N m / N] (see ``docs/manoeuvres.md``)."""
     return float(B[2, 4] - 0.5 * (B[2, 1] + B[2, 3]))
 
 

@@ -1,28 +1,15 @@
 """Independent reference: the thesis model (3.1.5) integrated by scipy, no MuJoCo involved.
 
-This is the truth the MuJoCo physics is tested against. It integrates
-
-    eta_dot = R(psi) nu                                   (3.1.5a)
-    M nu_dot + C(nu) nu + D(nu) nu = tau                  (3.1.5b)
-
-with the matrices of :mod:`cse1.physics.vessel` (App. A) and a high-order adaptive scheme (DOP853 at
-tight tolerances). Inputs may switch: a piecewise-constant input is integrated segment by
-segment so that no step straddles a switch.
-
-With an ocean current (``current=``, a :class:`cse1.physics.current.Current`) it integrates the
-model of Fossen (2021, ch. 10) on the relative velocity nu_r = nu - nu_c of (3.1.2), the rigid
-body on the absolute velocity and the hydrodynamics on the relative one:
-
-    eta_dot = R(psi) nu                                                       (3.1.5a)
-    M_RB nu_dot + C_RB(nu) nu + M_A nu_r_dot + C_A(nu_r) nu_r + D(nu_r) nu_r = tau
-    nu_c = R(psi)^T [v_c^n; 0],  nu_c_dot = R(psi)^T [dv_c^n/dt; 0] - S(r) nu_c   (A.5)-(A.7)
-
-solved as (M_RB + M_A) nu_dot = tau - C_RB(nu) nu + M_A nu_c_dot - C_A(nu_r) nu_r - D(nu_r) nu_r
-with the matrices written out here from (A.1)-(A.2) as printed (not the simulator's scalar
-code). ``form="thesis"`` integrates the thesis' (3.1.1b) in 3DOF instead,
-M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r = tau; the two agree exactly for a current that is
-constant in {n} and differ by M_RB R^T dv_c^n/dt when it varies (see :mod:`cse1.physics.sim`). The
-integration also stops at the grid times of a varying current, where its cubic pieces join.
+The truth the MuJoCo physics is tested against: :func:`simulate` integrates
+eta_dot = R(psi) nu (3.1.5a) and M nu_dot + C(nu) nu + D(nu) nu = tau (3.1.5b) with the
+matrices of :mod:`cse1.physics.vessel` (App. A) by DOP853 at tight tolerances, a
+piecewise-constant input (:class:`PiecewiseConstant`) segment by segment so that no step
+straddles a switch; :class:`ReferenceResult` holds the run, :func:`rhs` is the right-hand side.
+With an ocean current (``current=``, a :class:`cse1.physics.current.Current`) it integrates
+Fossen's (2021, ch. 10) model on nu_r = nu - nu_c (3.1.2), rigid body on nu and hydrodynamics on
+nu_r (:func:`acceleration_in_current`, :func:`current_terms`, matrices written out from
+(A.1)-(A.2)); ``form="thesis"`` integrates (3.1.1b) instead, which agrees for a current constant
+in {n}. Frames as in :mod:`cse1.physics.vessel`. Docs: ``docs/physics.md``.
 """
 
 from __future__ import annotations

@@ -1,23 +1,15 @@
 """CSEI's thrusters: positions (Table 6.2.1b), the extended thrust matrix (C.5), thrust limits.
 
-CSEI has two Voith-Schneider propellers (VSP1 to port, VSP2 to starboard, both astern), which
-can produce thrust in any horizontal direction, and a bow thruster (BT) that pushes sideways.
-In the extended formulation of App. C each VSP contributes two components, so the command
-vector is
-
-    u_e = [VSP1 x, VSP1 y, VSP2 x, VSP2 y, BT y]   (forces in N, along {b}: x fwd, y stbd)
-
-and tau = B_e u_e with B_e of (C.5). The five MuJoCo actuators of ``mjcf/cse1.xml`` are
-exactly these five components (gain 1: a command is a force in N).
-
-Where we differ from the printed thesis
----------------------------------------
-The moment row of (C.5) is printed as [y_VSP1, x_VSP1, y_VSP2, x_VSP2, x_BT]. A force
-(F_x, F_y) at (x, y) in {b} gives the yaw moment N = x F_y - y F_x, so the x-force columns
-carry -y_i: the row is [-y_VSP1, x_VSP1, -y_VSP2, x_VSP2, x_BT]. With y_VSP1 = -y_VSP2 the
-printed row has the VSP surge moments of the wrong sign (forward thrust on the port VSP would
-turn the boat to port). :func:`extended_thrust_matrix` uses the correct row; the tests compare
-it with the moments MuJoCo computes from the MJCF geometry.
+Two Voith-Schneider propellers (VSP1 to port, VSP2 to starboard, both astern) thrust in any
+horizontal direction and a bow thruster (BT) pushes sideways; in the extended formulation of
+App. C the command vector is u_e = [VSP1 x, VSP1 y, VSP2 x, VSP2 y, BT y] (forces in N along
+{b}: x forward, y starboard), exactly the five MuJoCo actuators of ``mjcf/cse1.xml``
+(:data:`ACTUATOR_NAMES`, gain 1), and tau = B_e u_e. :class:`ThrusterLayout` holds the
+positions, :class:`ThrusterLimits` the limits (a disc per VSP, applied by :func:`saturate`);
+:func:`extended_thrust_matrix` is B_e (C.5) with the moment row corrected to
+[-y_VSP1, x_VSP1, -y_VSP2, x_VSP2, x_BT] (N = x F_y - y F_x; ERRATA.md, tested against MuJoCo);
+:func:`vsp_polar` is (C.4). Values and sources: ``docs/parameters.md``; the sign check:
+``docs/allocation.md``.
 """
 
 from __future__ import annotations
@@ -97,7 +89,7 @@ class ThrusterLimits:
 def extended_thrust_matrix(layout: ThrusterLayout = ThrusterLayout()) -> np.ndarray:
     """B_e of (C.5), shape (3, 5): tau = B_e u_e in {b}, with the moment row corrected.
 
-    Row 3 is [-y_VSP1, x_VSP1, -y_VSP2, x_VSP2, x_BT] (N = x F_y - y F_x); see module notes.
+    Row 3 is [-y_VSP1, x_VSP1, -y_VSP2, x_VSP2, x_BT] (N = x F_y - y F_x); see ``docs/allocation.md``.
     """
     (x1, y1), (x2, y2), (xb, _yb) = layout.vsp1, layout.vsp2, layout.bt
     return np.array(

@@ -1,42 +1,16 @@
 """CyberShip Enterprise I: parameters and the 3DOF maneuvering model of the thesis.
 
-Everything here is plain numpy and follows Fleischer (2020), App. A:
-
-* :class:`VesselParams` holds the rigid-body, added-mass and damping coefficients of
-  Tables A.1 and A.2 (defaults = the thesis values);
-* :func:`mass_matrix`, :func:`coriolis_matrix`, :func:`damping_matrix` are (A.1)–(A.4);
-* :func:`rotation` and :func:`skew` are (A.5) and (A.7);
-* :func:`acceleration` solves (3.1.5b) for the body acceleration.
-
-Frames and units (as everywhere in cse1): the North-East frame {n} with x North, y East and
-heading psi from North towards East; the body frame {b} with x forward and y to starboard,
-origin at the hull's reference point CO (the CG lies x_g ahead of it). eta = [x, y, psi] in
-m, m, rad; nu = [u, v, r] in m/s, m/s, rad/s; tau = [X, Y, N] in N, N, N m (body frame).
-
-The same functions serve the MuJoCo callback (through precomputed scalars, see
-:mod:`cse1.physics.sim`), the independent scipy reference (:mod:`cse1.physics.reference`) and later the
-observer and controller.
-
-Where we differ from the printed thesis
----------------------------------------
-* (A.4a) is printed as ``d11 = -X_u - X_|u|u - X_uuu u^2``; dimensionally the middle term
-  carries ``|u|``, as in the rest of the CyberShip model family. We use
-  ``d11 = -X_u - X_|u|u |u| - X_uuu u^2`` (see ``ERRATA.md``).
-* Table A.2 lists ``X_v, X_|v|v, X_vvv``; (A.3) has no d12 entry, so the thesis model does not
-  use them. They are kept as parameters (``X_v``, ``X_vv``, ``X_vvv``) but do not enter
-  :func:`damping_matrix`, exactly as in (A.3).
-* The damping of Table A.2 is not passive: the symmetric part of the linear sway-yaw block
-  ``[[-Y_v, -Y_r], [-N_v, -N_r]] = [[1.33, 7.25], [0, 1.9]]`` is indefinite, so with tau = 0
-  the kinetic energy ½ nuᵀ M nu *can* grow for a while (when v and r have opposite signs).
-  The exact invariant is the power balance d/dt(½ nuᵀ M nu) = nuᵀ tau - nuᵀ D(nu) nu, which
-  the tests check; :func:`damping_power` gives its last term.
-
-Alternative parameter sets
---------------------------
-Public NTNU lab code for CSEI uses m = 14.79 kg and N_|v|v = -0.2088 (the thesis, Table A.2:
--2.088), and several of its coefficients (I_z, added mass, the yaw block) are borrowed from
-CyberShip II. :meth:`VesselParams.lab_code` returns the thesis set with those two values
-changed; the thesis values stay the defaults.
+Plain numpy, after Fleischer (2020), App. A: :class:`VesselParams` holds the rigid-body,
+added-mass and damping coefficients of Tables A.1 and A.2 (defaults = the thesis values;
+:meth:`VesselParams.lab_code` the NTNU lab code's m and N_|v|v); :func:`mass_matrix`,
+:func:`coriolis_matrix`, :func:`damping_matrix` are (A.1)-(A.4), with (A.4a)'s middle term
+X_|u|u |u| (ERRATA.md); :func:`rotation` and :func:`skew` are (A.5) and (A.7);
+:func:`acceleration` solves (3.1.5b) for the body acceleration; :func:`damping_power` and
+:func:`kinetic_energy` give the power balance (Table A.2's damping is not passive). They serve
+the MuJoCo callback (:mod:`cse1.physics.sim`), the scipy reference
+(:mod:`cse1.physics.reference`), the observer and the controller. Frames: {n} x North, y East,
+psi from North towards East; {b} x forward, y starboard, origin at CO (the CG x_g ahead);
+eta [m, m, rad], nu [m/s, m/s, rad/s], tau [N, N, N m] in {b}. Docs: ``docs/parameters.md``.
 """
 
 from __future__ import annotations
@@ -290,7 +264,7 @@ def damping_matrix(nu, p: VesselParams) -> np.ndarray:
 
 
 def damping_power(nu, p: VesselParams) -> float:
-    """Power dissipated by damping, nuᵀ D(nu) nu [W] (may be negative, see module notes)."""
+    """Power dissipated by damping, nuᵀ D(nu) nu [W] (may be negative, see ``docs/parameters.md``)."""
     nu = np.asarray(nu, dtype=float)
     return float(nu @ damping_matrix(nu, p) @ nu)
 

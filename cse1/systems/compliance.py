@@ -9,11 +9,10 @@ detection range) to past and clear; classifies it at that moment; and gives a
 (:class:`ComplianceParams`), a score in [0, 1], and when it fails, the time and the reason.
 In the spirit of Woerner et al. (2019, "Quantifying protocol evaluation for autonomous
 collision avoidance"); the tests, thresholds and their reasons are in ``docs/compliance.md``.
-
 Public: :class:`Track`, :class:`ComplianceParams`, :class:`Verdict`, :class:`EncounterRecord`,
 :class:`Evaluation`, :func:`evaluate`, :func:`evaluate_run`, :func:`cpa_tcpa`,
-:func:`classify_encounter`, :data:`RULES`, :data:`TYPES`.
-Frames: {n} x North, y East [m], heading from North towards East [rad]; SI units.
+:func:`classify_encounter`, :data:`RULES`, :data:`TYPES`. Frames: {n} x North, y East [m],
+heading from North towards East [rad]; SI units.
 """
 
 from __future__ import annotations

@@ -1,27 +1,16 @@
 """The full GNC loop on the MuJoCo physics (thesis 2.2, 6.5).
 
-One way, each block at its own rate::
-
-    world (TS) -> planner (BINN, COLREGs regions, hybrid A*; every update_interval)
-               -> Bézier path generator (a new path when the planner replans)
-               -> backstepping on the observer's estimates (every step, 1/h)
-               -> allocation -> MuJoCo thrusters (+ the bias and a current, if any)
-               -> GNSS/compass measurements (measurement_rate) -> passive observer
-               -> (back to the controller and the planner)
-
-The controller sees only the observer's estimates (eta_hat, nu_hat, b_hat); the planner sees
-eta_hat and the TS. Modes of the planner (:mod:`cse1.guidance.planner`): "path" follows the Bézier path
-through the plan's WPs; "dp" holds the boat on its path (v_d = 0: the update law stops s at
-the closest point and the controller holds it there); "evade" follows a straight path along
-the evasion heading; "done" holds position at the target.
-
-Disturbances on the MuJoCo boat: the constant bias b of (3.2.1) in {n} (6.5.1: [0.3, 0.1,
-0.02] N, N, N m) and, optionally, an ocean current (3.1.2, :mod:`cse1.physics.current`), which the
-controller does not know: the observer's b_hat takes it up.
-
-The generator (Table 6.5.1/6.5.2): "pragmatic" ((5.2.9)-(5.2.10)), "optimal" ((5.2.11) by
-brute force over N_ss candidates, the thesis' optimal approach) or "slsqp" ((5.2.11) refined by
-scipy). :func:`compare_generators` runs a scenario with several and tabulates the KPIs.
+One way, each block at its own rate: world (TS) -> planner (BINN, COLREGs regions, hybrid A*;
+every update_interval) -> Bézier path generator (a new path when the planner replans) ->
+backstepping on the observer's estimates (every step) -> allocation -> MuJoCo thrusters (+ the
+bias and a current, if any) -> GNSS/compass measurements -> passive observer -> back to the
+controller and the planner. The controller sees only eta_hat, nu_hat, b_hat; the planner
+eta_hat and the TS. The disturbances are the bias b of (3.2.1) in {n} (6.5.1) and optionally a
+current (3.1.2, :mod:`cse1.physics.current`), which b_hat takes up. :func:`run_gnc` runs a
+scenario (:class:`GNCParams`, :class:`GNCLoop`; log :class:`GNCLog` with the KPIs of Table 6.5.2
+and (6.5.2), :func:`deviation_kpis`); :func:`compare_generators` runs several of
+:data:`GENERATORS` ("pragmatic" (5.2.9)-(5.2.10), "optimal" (5.2.11) by brute force, "slsqp").
+Planner modes ("path", "dp", "evade", "done"), rates, measured KPIs: ``docs/gnc.md``.
 """
 
 from __future__ import annotations
@@ -465,7 +454,7 @@ def _planner_params(scenario, params: GNCParams) -> PlannerParams:
 
 def run_gnc(scenario, *, params: GNCParams | None = None, seed: int | None = None, T_max: float | None = None,
             progress: bool = False, wall_timeout: float | None = None) -> GNCLog:
-    """Run a scenario with the full GNC loop on MuJoCo (see the module docstring).
+    """Run a scenario with the full GNC loop on MuJoCo (see ``docs/gnc.md``).
 
     Parameters
     ----------

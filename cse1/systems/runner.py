@@ -1,21 +1,14 @@
 """Run an encounter scenario: world, planner, LOS path following, vessel (thesis 6.4).
 
-The loop of 6.4 ("simulations with LOS path-following control"), one way only::
-
-    world (TS) --> planner (BINN, COLREGs regions, hybrid A*) --> LOS (5.4) --> autopilot
-          ^                                                                      |
-          +------------------------- vessel (MuJoCo or kinematic) <--------------+
-
-Every elementary step h (Table 6.4.1: 0.01 s) the TS move, LOS gives a heading, and the vessel
-steps; every ``update_interval`` the planner senses the world and may replan. The vessel is
-either CSEI on the MuJoCo physics (``vessel="mujoco"``, steered by
-:class:`cse1.control.autopilot.HeadingSpeedAutopilot`), or the kinematic model (2.1.2)
-(``vessel="kinematic"``, :class:`cse1.physics.kinematic.KinematicVessel`), for fast planning studies.
-
-:func:`run` returns a :class:`RunLog`: time series (eta, nu, commands, TS poses, active rule
-per TS, planner mode), every planner decision, and the outcome figures of
-:class:`RunOutcome` (target reached, time, path length, collisions, minimum distance to each
-TS, minimum clearance to obstacle cells, replans, planner time per call, time in DP, traps).
+The loop of 6.4 ("simulations with LOS path-following control"), one way: world (TS) ->
+planner (BINN, COLREGs regions, hybrid A*; every ``update_interval``) -> LOS (5.4) -> autopilot
+-> vessel, every elementary step h (Table 6.4.1: 0.01 s). The vessel is CSEI on the MuJoCo
+physics (``vessel="mujoco"``, :class:`cse1.control.autopilot.HeadingSpeedAutopilot`) or the
+kinematic model (2.1.2) (``vessel="kinematic"``, :class:`cse1.physics.kinematic.KinematicVessel`).
+:func:`run` (:class:`LOSLoop` on the skeleton :class:`ScenarioLoop`, shared with the GNC loop;
+:func:`planner_params`) returns a :class:`RunLog`: time series, every planner decision, and the
+outcome figures of :class:`RunOutcome` (reached, collisions, minimum distances, replans, time in
+DP, traps). The loop and its log: ``docs/colregs.md``.
 """
 
 from __future__ import annotations

@@ -1,60 +1,16 @@
 """Worlds of the thesis' simulations (Fleischer 2020, ch. 6), and scenario files.
 
 :func:`evaluation_map` is the workspace of 6.4.1, on which the hybrid A* strategies are compared
-(Table 6.4.2, Figs. 6.4.2/6.4.3). Grid convention (everywhere in cse1): ``grid[i, j]`` is the
-cell centred at ((i + 1/2) dX, (j + 1/2) dY), x North, y East, metres.
-
-A :class:`Scenario` is one complete simulation set-up: the static map, the own ship's (OS)
-start, goal and speed, the target ships (TS), the rule of the road expected for each TS and the
-distance the OS must keep to every TS. Scenarios are read from TOML (or JSON) files:
-:func:`load` takes a built-in name (:func:`available`) or a path, :func:`loads` a string,
-:func:`dump` / :func:`dumps` write one. The built-in files (package data in
-``cse1/systems/scenario_files/``) are the encounters of the thesis, 6.4.2-6.4.3, with Table 6.4.1.
-
-Conventions
------------
-{n}: x North, y East [m]; heading psi from North towards East [rad]; SI units throughout.
-
-File format (``docs/scenarios.md`` has the full reference)
------------------------------------------------------------
-::
-
-    name = "head_on"               # required; the built-in name equals the file name
-    description = "..."            # default ""
-    speed = 0.2                    # OS speed U [m/s], default 0.2 (Table 6.4.1)
-    start = [1.5, 40.5, 0.0]       # OS x North [m], y East [m], psi [rad]; default Table 6.4.1
-    start_speed = 0.0              # OS surge speed at t = 0 [m/s] or "k U" (underway), default 0
-    goal = [40.5, 1.5]             # [m]; default (40.5, 1.5)
-    acceptance = 0.5               # radius of acceptance [m] (length), default 0.5
-    detection_radius = 20.0        # r_d [m] (length), default 20
-    safe_distance = "2 L"          # [m] (length), default "2 L"
-    T_max = 600.0                  # [s], default 600
-    seed = 0                       # random TS motion, default 0
-    h = 0.01                       # elementary time step [s], default 0.01
-
-    [workspace]                    # optional; default: empty 42 x 42 m, 3 m cells
-    size = [42.0, 42.0]            # L_x, L_y [m], a whole number of cells each way
-    cell = [3.0, 3.0]              # dX, dY [m]
-    blocks = [[5, 8, 5, 8]]        # obstacle cells [i_first, i_last, j_first, j_last], inclusive
-
-    [[ship]]                       # one table per TS, any number (also none)
-    name = "HO"                    # default ""; unique when given
-    x = 38.0                       # required [m]
-    y = 9.0                        # required [m]
-    psi = "3/4 pi"                 # required (angle) [rad]
-    speed = "0.9 U"                # required [m/s] or "k U" (k times the scenario speed)
-    radius = 0.5525                # TS disk radius (length), default L/2
-    motion = "straight"            # or "random_walk" (6.4.3)
-    walk_step = "1 deg"            # random-walk bound per step h (angle), default 1 deg
-    expected = "HO"                # "HO", "GW", "SO", "OTp", "OTs" or "" (unspecified)
-
-Value forms: an *angle* is a number [rad] or a string ``"pi"``, ``"-pi"``, ``"p/q pi"``,
-``"c pi"``, ``"pi/q"`` (p, q integers, c a decimal) or ``"c deg"``; a *length* is a number [m] or
-``"k L"`` (k times the CSEI length L = 1.105 m, :data:`cse1.physics.vessel.LENGTH`); a TS speed is a
-number [m/s] or ``"k U"``. ``"L"`` and ``"U"`` alone mean k = 1. Unknown keys are errors, and every
-error is a :class:`cse1.errors.ScenarioError` naming the file, the key path (``ship[2].speed``,
-ships counted from 0) and the bad value. JSON files (``.json``) have the same structure, with
-``"ship"`` a list of objects.
+(Table 6.4.2, Figs. 6.4.2/6.4.3). A :class:`Scenario` is one complete simulation set-up: the
+static map, the own ship's (OS) start, goal and speed, the target ships (TS), the rule of the
+road expected for each TS and the distance the OS must keep to every TS. Scenarios are TOML (or
+JSON) files: :func:`load` takes a built-in name (:func:`available`) or a path, :func:`loads` a
+string, :func:`dump` / :func:`dumps` write one; every error is a
+:class:`cse1.errors.ScenarioError` naming the file, the key path and the bad value. The built-in
+files (package data in ``cse1/systems/scenario_files/``) are the encounters of 6.4.2-6.4.3 with
+Table 6.4.1. Frames: {n} x North, y East [m], psi from North towards East [rad]; ``grid[i, j]``
+is the cell centred at ((i + 1/2) dX, (j + 1/2) dY). The file format (keys, defaults, the value
+forms "3/4 pi", "2 L", "0.9 U") and the built-ins: ``docs/scenarios.md``.
 """
 
 from __future__ import annotations
@@ -425,7 +381,7 @@ class Scenario:
 
     # -- dictionaries ------------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
-        """The file structure (see the module docstring) with plain numbers in SI units.
+        """The file structure (see ``docs/scenarios.md``) with plain numbers in SI units.
 
         ``Scenario.from_dict(s.to_dict()) == s`` exactly; the obstacles are written as blocks
         (runs of cells along j, merged over consecutive rows i).
@@ -474,7 +430,7 @@ class Scenario:
         Parameters
         ----------
         d : mapping
-            Keys and value forms as in the module docstring (angles, "k U", "k L" allowed).
+            Keys and value forms as in ``docs/scenarios.md`` (angles, "k U", "k L" allowed).
         source : str
             Named at the start of every error message (the file name, for files).
 
@@ -812,7 +768,7 @@ def loads(text: str, format: str = "toml", source: str = "<string>") -> Scenario
     Parameters
     ----------
     text : str
-        TOML or JSON text with the structure of the module docstring.
+        TOML or JSON text with the structure of ``docs/scenarios.md``.
     format : {"toml", "json"}
     source : str
         Named in error messages.

@@ -7,13 +7,12 @@ MuJoCo vessel, or the full GNC loop) and judges it with :func:`cse1.systems.comp
 :func:`report` sums the records up (rates with Wilson intervals, per rule and per encounter
 type). The random encounter distribution (:func:`draw_encounter`) is timed so that every TS
 is a real risk of collision: see ``docs/sweeps.md``, which also has the spec file format.
-
 Public: :class:`SweepSpec`, :func:`load_spec`, :class:`TSDraw`, :class:`EncounterDraw`,
 :func:`draw_encounter`, :func:`encounter_scenario`, :func:`no_avoidance_cpa`, :class:`SweepTask`,
 :func:`make_tasks`, :func:`task_scenario`, :func:`run_task`, :func:`sweep`, :class:`SweepResult`,
 :func:`report`, :class:`SweepReport`, :class:`Proportion`, :func:`write_report`,
-:func:`wilson_interval`, :data:`TYPES`, :data:`VESSELS`.
-Frames: {n} x North, y East [m], heading from North towards East [rad]; SI units.
+:func:`wilson_interval`, :data:`TYPES`, :data:`VESSELS`. Frames: {n} x North, y East [m],
+heading from North towards East [rad]; SI units.
 """
 
 from __future__ import annotations

@@ -1,19 +1,13 @@
 """Choose MuJoCo's OpenGL backend before MuJoCo is imported (the one place that does it).
 
-MuJoCo reads ``MUJOCO_GL`` once, when ``mujoco`` is first imported. cse1 imports this module
-first (from ``cse1/__init__.py``), so:
-
-* a value the user set (``MUJOCO_GL=egl``, ``glfw``, ...) is always honoured;
-* otherwise, on Linux without a display (no ``DISPLAY`` or ``WAYLAND_DISPLAY``), cse1 selects
-  ``osmesa``, the software renderer that needs no GPU and no display — if the OSMesa library
-  is installed. Without it, MuJoCo would fail to import at all under ``osmesa``, so cse1 leaves
-  the default: the physics works, and :mod:`cse1.viz.render` explains how to install OSMesa when
-  asked to render;
-* with a display, MuJoCo's own default (GLFW) is kept.
-
-If ``mujoco`` was imported before ``cse1`` without ``MUJOCO_GL``, MuJoCo has already picked
-GLFW; :func:`late_osmesa` then switches its renderer to OSMesa when a renderer is first made
-(or :mod:`cse1.viz.render` explains the fix if that is impossible).
+MuJoCo reads ``MUJOCO_GL`` once, when ``mujoco`` is first imported, so ``cse1/__init__.py``
+imports this module first: :func:`configure` honours a value the user set (``egl``, ``glfw``,
+...), selects ``osmesa`` on Linux without a display (:func:`headless`) if the OSMesa library is
+installed (:func:`osmesa_available`; without it the default stays, so the physics still works),
+and keeps MuJoCo's default (GLFW) with a display. If ``mujoco`` was imported before ``cse1``,
+:func:`late_osmesa` switches its renderer to OSMesa when a renderer is first made;
+:func:`backend` tells which is in use, :data:`INSTALL_OSMESA` how to install it. Docs:
+``docs/render.md``.
 """
 
 from __future__ import annotations

@@ -1,44 +1,16 @@
 """Seeing the boat: offscreen MuJoCo rendering, scene overlays, videos.
 
-Rendering works without a display or GPU through OSMesa (software OpenGL): cse1 selects
-``MUJOCO_GL=osmesa`` when there is no display and the user chose nothing else (see
-:mod:`cse1.viz._gl`; a value the user set, e.g. ``egl``, is honoured).
-
-Views
------
-``"chart"``
-    Straight down with an orthographic projection, **North up, East right**, like the thesis'
-    NE plots; the scale is uniform, so a point (x North, y East) lands at a known pixel
-    (:meth:`ChartView.pixel`). By default it fits the overlays and the track.
-``"chase"``
-    The camera of ``mjcf/cse1.xml`` behind and above the boat, turning with it.
-``"top"``
-    The fixed camera of the MJCF over the thesis' 42 m x 42 m workspace (perspective).
-
-Overlays
---------
-An :class:`cse1.guidance.overlays.Overlays` snapshot is drawn as extra geoms in the MuJoCo scene (not in
-the model): obstructed cells, target, waypoints and WP path, planned path, track, target ships,
-the detection region R_d and avoidance regions, in the colours of :mod:`cse1.viz.style`. On top of
-the image (2D), frames get a North arrow, a legend of what is shown, and the time.
-
-Target ships
-------------
-A model with target-ship mocap bodies (``cse1.physics.sim.load_model(target_ships=k)``) shows each
-:class:`~cse1.guidance.overlays.TargetShip` of the overlays as a 3D hull: snapshot k goes to body ``ts{k}``,
-unused bodies are hidden. The overlay disk, ring and heading arrow are drawn as before; only
-target ships without a body get the overlay's ellipsoid hull. :func:`render_frames` without a
-``model`` builds one with enough target-ship bodies itself.
-
-Videos
-------
-:func:`render_video` renders a logged run (:class:`cse1.physics.sim.SimResult`) at a chosen frame rate
-of *simulation* time (poses interpolated between samples, not one frame per physics step) and
-writes MP4 (H.264 through imageio-ffmpeg, whose wheel ships ffmpeg) or GIF. :func:`show_video`
-displays a video inline in a notebook.
-
-Renderers hold an OpenGL context: use :class:`Renderer` as a context manager (or call
-``close()``) so resources are freed deterministically, not at interpreter exit.
+:class:`Renderer` (a context manager: it holds an OpenGL context) renders a simulator in the
+views of :data:`VIEWS`: ``"chart"`` (orthographic, North up, East right, like the thesis' NE
+plots; :meth:`ChartView.pixel` maps (x North, y East) to pixels), ``"chase"`` and ``"top"`` (the
+cameras of ``mjcf/cse1.xml``). An :class:`cse1.guidance.overlays.Overlays` snapshot is drawn as
+extra geoms in the scene, in the colours of :mod:`cse1.viz.style`, with a North arrow, a legend
+and the time; target ships are drawn on the mocap hulls of
+``cse1.physics.sim.load_model(target_ships=k)``. :func:`render_frames` and :func:`render_video`
+render a logged run (:class:`cse1.physics.sim.SimResult`) at a frame rate of simulation time and
+write MP4 or GIF (:func:`write_video`, :class:`VideoWriter`); :func:`show_video` shows one in a
+notebook. Works without a display or GPU through OSMesa (:mod:`cse1.viz._gl`). Docs:
+``docs/render.md``.
 """
 
 from __future__ import annotations

@@ -622,7 +622,7 @@ def test_huge_and_tiny_tau_give_finite_commands_in_the_limits(tau):
 
 
 def test_demands_beyond_any_thrust_give_the_same_commands():
-    """Beyond 2 T_j the size of a demand does not matter (it is clamped; module notes)."""
+    """Beyond 2 T_j the size of a demand does not matter (it is clamped; docs/allocation.md)."""
     base = np.array([30.0, -40.0, 20.0])
     a = allocate(base)
     for k in (10.0, 1e6, 1e200):

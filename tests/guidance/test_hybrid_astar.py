@@ -6,7 +6,7 @@ sampling (1 mm) along every primitive, arcs reconstructed from waypoints and hea
 4-connectivity by scipy.ndimage, and shortest grid paths by scipy's Dijkstra. Random maps and
 segments are seeded.
 
-The corner rule under test (module docstring): obstructed cells are *closed* rectangles, so a
+The corner rule under test (docs/hybrid_astar.md): obstructed cells are *closed* rectangles, so a
 primitive that touches one - through its interior, along an edge, or at a corner point -
 collides.
 

@@ -1,19 +1,14 @@
 """Graded tests: registration, lookup, running them with time limits, and the reports.
 
-A lesson's graded tests live in ``cse1/course/grading/lessons/lessonNN.py``; each is a function of the
-student's namespace, registered with :func:`graded`::
-
-    from cse1.course.grading import graded
-
-    @graded(points=2, timeout=5, function="rotation_matrix", hint="R(psi) of (A.5)")
-    def test_rotation_is_orthogonal(ns):
-        \"\"\"R(psi) is a rotation: R R^T = I.\"\"\"
-        R = ns["rotation_matrix"](0.3)
-        assert np.allclose(R @ R.T, np.eye(3)), "R(psi) @ R(psi).T should be the identity"
-
-A test passes by returning; it fails by raising (an ``AssertionError``'s message is shown to
-the student). Passing scores all its points, failing none. The registry of a module is the list
-``__graded_tests__`` in its globals, in order of definition.
+A lesson's graded tests live in ``cse1/course/grading/lessons/lessonNN.py``; each is a function
+of the student's namespace, registered with :func:`graded` (points, time limit, the student
+functions it needs, a hint) in the module's list ``__graded_tests__``, in order of definition.
+A test passes by returning and fails by raising (an ``AssertionError``'s message is shown to
+the student); passing scores all its points, failing none. :func:`tests_for` and
+:func:`available_lessons` find them, :func:`run_test` / :func:`run_tests` run them with
+:func:`time_limit`, :func:`check` runs a lesson's tests in a notebook's kernel;
+:class:`TestResult` and :class:`GradeReport` are the results. An example test and what the
+graded tests of each lesson check: ``docs/course.md``.
 """
 
 from __future__ import annotations

@@ -1,19 +1,12 @@
 """Graded tests of lesson 01 — CSEI dynamics.
 
-The student's functions (``course/solutions/01_dynamics.ipynb``):
-
-* ``damping_matrix(nu, p) -> (3, 3)``: D(nu) of (A.3) with (A.4a)-(A.4e), (A.4a) with |u|;
-* ``coriolis_added_mass(nu, p) -> (3, 3)``: C_A(nu), the added-mass part of (A.2);
-* ``fit_surge_damping(t, u, m11) -> (d_lin, d_quad)``: least squares of
-  m11 u_dot = -(d_lin + d_quad |u|) u from a coast-down record.
-
-``nu`` is a numpy array [u, v, r], ``p`` a :class:`cse1.physics.vessel.VesselParams`.
-
-Independent truth only: D(nu) and C_A(nu) entries worked out by hand from Tables A.1 and A.2 in
-this file, the symmetries the model must have (|u|, |v|, |r|; skew-symmetry, no work), equality
-with ``cse1.physics.vessel`` on random states and on parameter sets other than the thesis' (so numbers
-typed in from the tables fail), and coast-downs with known coefficients integrated here by
-scipy, not by the student's code.
+The student's functions (``course/solutions/01_dynamics.ipynb``): ``damping_matrix(nu, p)``,
+D(nu) of (A.3) with (A.4a)-(A.4e), (A.4a) with |u|; ``coriolis_added_mass(nu, p)``, C_A(nu) of
+(A.2); ``fit_surge_damping(t, u, m11) -> (d_lin, d_quad)``, a least-squares fit of a
+coast-down (``p`` a :class:`cse1.physics.vessel.VesselParams`). Independent truth only: entries
+worked out by hand from Tables A.1 and A.2, the model's symmetries, ``cse1.physics.vessel`` on
+random states and other parameter sets, coast-downs integrated here by scipy. What each test
+checks and how wrong versions fail: ``docs/course.md``.
 """
 
 from __future__ import annotations

@@ -1,20 +1,12 @@
 """Graded tests of lesson 02 — the BINN map.
 
-The student's functions (``course/solutions/02_binn.ipynb``):
-
-* ``weights(dX, dY, mu, r0) -> kernel``: the lateral weights (4.1.3)-(4.1.4) with the
-  infinity-norm distance (4.2.4) in metres, as a (2a + 1, 2b + 1) array, ``K[a + p, b + q]``
-  the weight between cell (i, j) and cell (i + p, j + q) (p along x North, q along y East);
-* ``binn_step(x, I, kernel, params, dt) -> x_new``: one explicit Euler step of the shunting
-  equation (4.1.1) on a grid, no neurons outside it; ``params`` a
-  :class:`cse1.guidance.binn.BINNParams` (A, B, D used).
-
-Independent truth only: kernels worked out by hand in this file, and (4.1.1) evaluated here
-cell by cell with plain Python loops (neighbours found by index arithmetic, never by
-``cse1.guidance.binn``). The kernels given to ``binn_step`` are written here, so the two exercises are
-graded independently. Each test names the common mistakes it sees (the Euclidean norm, grid
-units instead of metres, ``<=`` at r0, the sign of the inhibitory term, x instead of [x]^+,
-wrap-around at the edges).
+The student's functions (``course/solutions/02_binn.ipynb``): ``weights(dX, dY, mu, r0)``, the
+lateral weights (4.1.3)-(4.1.4) with the infinity-norm distance (4.2.4) in metres as a kernel
+array; ``binn_step(x, I, kernel, params, dt)``, one explicit Euler step of the shunting equation
+(4.1.1) on a grid, no neurons outside it. Independent truth only: kernels worked out by hand,
+(4.1.1) evaluated cell by cell with plain loops (never ``cse1.guidance.binn``), kernels written
+here so the two exercises are graded apart; each test names the mistakes it sees. What each
+test checks and how wrong versions fail: ``docs/course.md``.
 """
 
 from __future__ import annotations

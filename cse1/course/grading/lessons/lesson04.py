@@ -1,23 +1,14 @@
 """Graded tests of lesson 04 — Rules of the road (COLREGs Rules 13-17, thesis 2.1 and 4.2.5).
 
 The student's functions (``course/solutions/04_rules_of_the_road.ipynb``):
-
-* ``relative_bearing(p_from, psi_from, p_to) -> float``: the direction of the line of sight
-  p_from -> p_to measured from the heading psi_from, positive to starboard, in [-pi, pi);
-* ``to_body(delta_p, psi) -> (2,)``: R(psi)^T delta_p, the frame change of (4.2.20)
-  (ahead, starboard);
-* ``classify_encounter(beta, alpha, psi_rel, closing) -> str``: "HO", "GW", "SO", "OTp",
-  "OTs" or "none", the sector table of the lesson (h = pi/8, o = 5 pi/8, with its borders);
-* ``region_corners(ts_pose, x_aft, x_fore, y_port, y_stbd) -> (4, 2)``: the NE corners of a
-  rectangle given in the TS frame {t}, in the order aft-port, fore-port, fore-starboard,
-  aft-starboard.
-
-Independent truth only: bearings and body coordinates worked out by hand in this file, scenes
-built from a known bearing (truth by construction), every border of the sector table written
-out case by case, samples drawn inside each sector, the mirror symmetry port <-> starboard,
-rotation of whole scenes, the thesis' own labels of its five encounters (6.4.2), and
-rectangles checked through distances, right angles and rotations; nothing from
-``cse1.guidance.colregs``.
+``relative_bearing(p_from, psi_from, p_to)`` (positive to starboard, in [-pi, pi));
+``to_body(delta_p, psi)``, R(psi)^T delta_p of (4.2.20); ``classify_encounter(beta, alpha,
+psi_rel, closing)``, "HO", "GW", "SO", "OTp", "OTs" or "none" by the lesson's sector table;
+``region_corners(ts_pose, x_aft, x_fore, y_port, y_stbd)``, a rectangle of the TS frame {t} in
+NE corners. Independent truth only: hand cases, scenes built from known bearings, every border
+of the table, mirror and rotation symmetry, the thesis' five encounters (6.4.2); nothing from
+``cse1.guidance.colregs``. What each test checks and how wrong versions fail:
+``docs/course.md``.
 """
 
 from __future__ import annotations

@@ -1,26 +1,14 @@
 """Graded tests of lesson 05 — Replanning in a moving world (thesis 4.2.1, 5.4, 6.4.2-6.4.3).
 
 The student's functions (``course/solutions/05_replanning.ipynb``):
-
-* ``cross_track_error(p, p_k, p_k1) -> (s, e)``: (5.4.2), [s, e]^T = R_p(psi_p)^T (p - p_k):
-  s along the segment from p_k, e > 0 when p is to starboard of the direction of travel;
-* ``los_heading(p, p_k, p_k1, lookahead) -> float``: (5.4.1), psi_d = psi_p + atan(-e / Delta),
-  psi_p = atan2(East, North) of the segment, wrapped to [-pi, pi);
-* ``next_waypoint_index(p, waypoints, k, origin, r) -> int``: advance the active waypoint
-  index k past every waypoint that is reached: inside the closed circle of acceptance (5.4.3)
-  or past it along its segment (s >= L, the pass rule); the segment of waypoint k starts at
-  ``origin`` for k = 0, else at waypoint k - 1; a zero-length segment is reached at once;
-* ``should_replan(reached, blocked_ahead, rules_now, rules_at_plan, t, t_plan, interval)
-  -> (bool, str)``: the replan trigger with the reasons, in priority order, "no plan"
-  (t_plan is None), "rules changed" (only rules with a region count: "SO" and "none" are
-  alike), "waypoint reached", "path blocked", "replan interval" (t - t_plan >= interval);
-  else (False, "following").
-
-Independent truth only: values worked out by hand in this file, the geometric construction of
-the lookahead point (Fossen's picture, not the formula), reconstruction of p from (s, e), the
-switching rule and the priority table written out here, and a closed loop: the student's LOS
-and switching steer a kinematic unicycle that this file integrates itself; nothing from
-``cse1.guidance.los`` or ``cse1.guidance.planner``.
+``cross_track_error(p, p_k, p_k1) -> (s, e)`` (5.4.2); ``los_heading(p, p_k, p_k1, lookahead)``
+(5.4.1); ``next_waypoint_index(p, waypoints, k, origin, r)``, waypoint switching by the circle
+of acceptance (5.4.3) or the pass rule; ``should_replan(...) -> (bool, str)``, the replan
+trigger with its reasons in priority order. Independent truth only: hand values, the geometric
+construction of the lookahead point, reconstruction of p from (s, e), the switching rule and
+priority table written out here, and a closed loop on a unicycle integrated here; nothing from
+``cse1.guidance.los`` or ``cse1.guidance.planner``. What each test checks and how wrong
+versions fail: ``docs/course.md``.
 """
 
 from __future__ import annotations

@@ -1,25 +1,13 @@
 """Graded tests of lesson 06 — Smooth paths with Bézier curves (thesis 5.2, 2.2.4-2.2.6).
 
-The student's functions (``course/solutions/06_bezier.ipynb``):
-
-* ``bernstein(n, i, theta)``: b_i^n(theta) = C(n, i) theta^i (1 - theta)^(n - i) (5.2.2), for
-  0 <= i <= n; theta a float, or a numpy array (elementwise);
-* ``bezier_point(P, theta, order=0) -> (2,)``: the point B(theta) of (5.2.1) for control points
-  P ((n+1, 2)), or its derivative d^r B / d theta^r of order r = ``order``: n!/(n-r)! times the
-  degree-(n-r) curve of the r-th forward differences of P (zero for r > n);
-* ``next_control_points(P_prev) -> (3, 2)``: Q1, Q2, Q3 of the next septic segment (Q0 = P7)
-  that make the joint C^3, from P4..P7 of the previous one ((5.2.7) with its third row
-  corrected, ERRATA.md);
-* ``path_heading(d1, d2, d3) -> (psi, psi_s, psi_s2)``: the heading along the path (5.2.4),
-  psi = atan2(y^s, x^s) wrapped to [-pi, pi), and its s-derivatives (5.2.5a)-(5.2.5b), from
-  d1 = p^s, d2 = p^2s, d3 = p^3s (x North, y East).
-
-Independent truth only: values worked out by hand in this file (exact fractions), identities of
-the Bernstein basis (partition of unity, symmetry, the degree-raising recursion, linear
-precision, the maximum at i/n), curves expanded from the definition (5.2.1)-(5.2.2) into
-``numpy.polynomial.Polynomial`` and differentiated symbolically, de Casteljau's algorithm, the
-matching of derivatives at a joint (not the formula for the Q's), the kinematics of a point
-moving with speed v(s) and heading psi(s), and finite differences; nothing from ``cse1.guidance.bezier``.
+The student's functions (``course/solutions/06_bezier.ipynb``): ``bernstein(n, i, theta)``
+(5.2.2); ``bezier_point(P, theta, order=0)``, B(theta) of (5.2.1) or its derivative;
+``next_control_points(P_prev)``, Q1..Q3 of a C^3 joint ((5.2.7), third row corrected,
+ERRATA.md); ``path_heading(d1, d2, d3)``, psi (5.2.4) and its s-derivatives (5.2.5a)-(5.2.5b),
+x North, y East. Independent truth only: exact hand values, identities of the Bernstein basis,
+curves expanded symbolically, de Casteljau, the matching of derivatives at a joint, the
+kinematics of a moving point, finite differences; nothing from ``cse1.guidance.bezier``. What
+each test checks and how wrong versions fail: ``docs/course.md``.
 """
 
 from __future__ import annotations

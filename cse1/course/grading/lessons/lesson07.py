@@ -1,26 +1,14 @@
 """Graded tests of lesson 07 — Backstepping and allocation (thesis 2.2.3, 3.2, 5.3, App. B, App. C).
 
 The student's functions (``course/solutions/07_backstepping.ipynb``):
-
-* ``alpha1(eta, eta_d, eta_d_s, v_d, K1) -> (3,)``: the stabilising function (B.3a),
-  alpha1 = -K1 z1 + R(psi)^T eta_d^s v_d with z1 = R(psi)^T (eta - eta_d) (B.1a), the heading
-  error wrapped to [-pi, pi); K1 a (3, 3) array;
-* ``update_law(eta, eta_d, eta_d_s, v_d, mu) -> float``: the unit-tangent gradient update law
-  (5.3.3), s_dot = v_d + mu eta_d^s^T (eta - eta_d) / |eta_d^s| (the heading error wrapped,
-  |.| the Euclidean norm of the 3-vector eta_d^s);
-* ``generalized_inverse(B, tau, W=None) -> (r,)``: u = W^-1 B^T (B W^-1 B^T)^-1 tau (C.1),
-  W = I when None (then (C.2), the Moore-Penrose inverse), for any full-row-rank (m, r) B;
-* ``vsp_magnitude_angle(ux, uy) -> (u, alpha)``: (C.4), u = sqrt(ux^2 + uy^2),
-  alpha = atan2(uy, ux) in (-pi, pi] (from the body x axis towards starboard).
-
-Independent truth only: values worked out by hand in this file; the geometry of the body frame
-(components of the error along the boat's forward and starboard unit vectors), invariance of
-body-frame quantities under rotating the whole scene; the least-norm property checked against
-the null space of B (from an SVD), against ``numpy.linalg.pinv`` and against the Lagrange (KKT)
-system of (2.2.9) solved by numpy; polar round trips; and a closed loop: the student's alpha1
-and update law inside the rest of App. B, written out in this file, on the control design model
-(3.2.1) with CSEI's M and D typed in from Tables A.1-A.2, integrated by scipy. Nothing from
-``cse1.control.backstepping`` or ``cse1.control.allocation``.
+``alpha1(eta, eta_d, eta_d_s, v_d, K1)``, the stabilising function (B.3a) with z1 (B.1a);
+``update_law(eta, eta_d, eta_d_s, v_d, mu)``, the unit-tangent gradient update law (5.3.3);
+``generalized_inverse(B, tau, W=None)``, (C.1) and (C.2); ``vsp_magnitude_angle(ux, uy)``,
+(C.4). Independent truth only: hand values, body-frame geometry and rotation invariance, the
+least-norm property (null space, ``numpy.linalg.pinv``, the KKT system of (2.2.9)), polar round
+trips, and a closed loop of the rest of App. B on (3.2.1) with Tables A.1-A.2, integrated here;
+nothing from ``cse1.control``. What each test checks and how wrong versions fail:
+``docs/course.md``.
 """
 
 from __future__ import annotations

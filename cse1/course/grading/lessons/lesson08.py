@@ -1,31 +1,13 @@
 """Graded tests of lesson 08 — Estimating the state (thesis 3.3, 5.1, 6.5.1).
 
-The student's functions (``course/solutions/08_observer.ipynb``):
-
-* ``observer_rhs(eta_hat, nu_hat, b_hat, y, tau, M, D, L1, L2, L3) -> (eta_hat_dot, nu_hat_dot,
-  b_hat_dot)``: the right-hand side of the passive observer (5.1.1) with the injection error
-  eta_bar = y - eta_hat (its heading component wrapped to [-pi, pi)) and R = R(y[2]), the
-  measured heading; for ``y = None`` (no measurement) dead reckoning: no injection and
-  R = R(eta_hat[2]);
-* ``gain_conditions_hold(L1, L2, L3, D) -> dict``: the stability conditions listed under
-  (5.1.2), one bool each: "damping" (D + D^T >= 0), "spd" (L1, L2, L3 symmetric positive
-  definite), "commute" (L1 L3 = L3 L1), "sum" (L1 L2 + L2 L1 - 2 L3 > 0) and "ratio"
-  (L3^-1 L1 - L2^-1 > 0), with a tolerance of 1e-9;
-* ``choose_gains() -> (L1, L2, L3)``: gains that satisfy conditions 2-4 and, on the design
-  model with the thesis' bias and the 6.5.1 noise, have b_hat within 0.1 N (surge, sway) and
-  0.02 N m (yaw) of b from t = 20 s on, with the position estimate within 0.05 m rms and the
-  heading within 0.2 deg rms.
-
-Truth: values worked out by hand in this file; invariants (the injection vanishes at
-eta_hat = y and the right-hand side is then the design model (3.2.1) itself; a heading
-measured 2 pi further round is the same measurement; turning the whole problem by an angle
-turns the answer in {n} and leaves it unchanged in {b}); the cse1 implementation
-(``PassiveObserver.derivatives``, which tests/navigation/test_observer.py holds to exact convergence on the
-design model in four headings) for random full matrices; and closed loops written out in this
-file: the student's observer on the design model (3.2.1) with CSEI's M and D typed in from
-Tables A.1-A.2, sailing North, East, South and West with the thesis' bias, and the student's
-gains in an observer written out here, with noise. For the conditions: eigenvalues computed here
-with numpy.
+The student's functions (``course/solutions/08_observer.ipynb``): ``observer_rhs(eta_hat,
+nu_hat, b_hat, y, tau, M, D, L1, L2, L3)``, the passive observer (5.1.1) with R at the
+measured heading, dead reckoning for ``y = None``; ``gain_conditions_hold(L1, L2, L3, D)``, the
+conditions listed under (5.1.2), one bool each; ``choose_gains()``, gains meeting conditions
+2-4 and accuracy targets with the 6.5.1 noise. Truth: hand values, invariants (injection,
+2 pi, turning the scene), ``PassiveObserver.derivatives`` for random full matrices, closed loops
+on the design model (3.2.1) written out here, eigenvalues by numpy. What each test checks and
+how wrong versions fail: ``docs/course.md``.
 """
 
 from __future__ import annotations

@@ -1,29 +1,14 @@
 """Graded tests of lesson 09 — The autonomous transit (thesis 2.2, 3.2.1, 6.5).
 
 The student's functions (``course/solutions/09_autonomous_transit.ipynb``):
-
-* ``gnc_step(sensors, observer, controller, allocator, sim, t, h, tau_applied, bias)
-  -> (y, tau, u, tau_applied)``: one step of the inner loop. Measure the true pose
-  (``y = sensors.measure(t, sim.eta)``, None between samples), update the observer with the
-  thrust of the last step (``observer.update(y, tau_applied, h)``), run the controller on the
-  observer's estimates (``controller.update(eta_hat, nu_hat, t, h, b_hat)``), allocate
-  (``a = allocator(tau)``), step the physics with the thruster commands and the bias force, which
-  acts in {n} and is handed to ``Simulator.step`` in {b}, R(psi)^T b at the boat's true heading;
-  return the measurement, the commanded tau, the commands u and the thrust the actuators gave,
-  B_e u (for the observer's next update: not the commanded tau, not the bias);
-* ``deviation_kpis(p, p_d, following) -> (mean, max)``: (6.5.2a)-(6.5.2b), |p_d - p| over the
-  samples where a path is followed (``following`` True and p_d finite); (nan, nan) when no sample
-  counts (the convention of ``GNCLog.kpis()``).
-
-The student's step wires cse1's own blocks (``GNSSCompass``, ``PassiveObserver``,
-``ManeuveringController``, ``Allocator``, ``Simulator``), so those are what the tests hand in;
-the truth they check against is independent of the wiring: MuJoCo's motion (a boat pushed by a
-North-going bias drifts North whichever way it heads), the simulator's own account of the forces
-of each step (``Simulator.tau`` = B_e u + the direct force, ``Simulator.u``), what a recording
-stand-in for the controller was given compared with the observer's state and the truth, and
-deviations computed in this file from the logged truth and the controller's reference. For the
-KPIs: values worked out by hand, numpy on the arrays of a run, and ``GNCLog.kpis()`` of a short
-run of the 6.5 scenario.
+``gnc_step(sensors, observer, controller, allocator, sim, t, h, tau_applied, bias)``, one step
+of the inner loop (measure, observe with the last step's thrust, control on the estimates,
+allocate, step the physics with the bias R(psi)^T b), returning ``(y, tau, u, tau_applied)``
+with tau_applied = B_e u; ``deviation_kpis(p, p_d, following)``, (6.5.2a)-(6.5.2b). The step
+wires cse1's own blocks; the truth is independent of the wiring: MuJoCo's motion, the
+simulator's account of the forces, a recording stand-in for the controller, and deviations
+computed here (for the KPIs also ``GNCLog.kpis()``). What each test checks and how wrong
+versions fail: ``docs/course.md``.
 """
 
 from __future__ import annotations

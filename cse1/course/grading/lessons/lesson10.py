@@ -1,26 +1,13 @@
 """Graded tests of lesson 10 — Judging a collision-avoidance system (COLREGs from trajectories).
 
 The student's functions (``course/solutions/10_judging_collision_avoidance.ipynb``):
-
-* ``cpa_tcpa(p_os, v_os, p_ts, v_ts) -> (dcpa, tcpa)``: both ships on straight lines, with
-  dp = p_ts - p_os and dv = v_ts - v_os: tcpa = -dp.dv / |dv|^2 (negative when the closest
-  point of approach is past, 0 when dv = 0) and dcpa = |dp + max(tcpa, 0) dv| (the present
-  range when the CPA is past); arrays of shape (..., 2) that broadcast, results of the
-  broadcast shape without the last axis;
-* ``rule17_keeps_course(t, psi, t_onset, t_act, tolerance) -> (passed, t_fail)``: the course
-  half of Rule 17(a)(i): the reference heading is the heading at the first sample with
-  t >= t_onset; the samples with t_onset <= t < t_act are judged; a sample fails when
-  |wrap(psi - psi_ref)| > tolerance [rad]; (True, None), or (False, time of the first sample
-  that fails);
-* ``wilson_interval(k, n, z=1.96) -> (lo, hi)``: the Wilson score interval of k / n, the two
-  roots p of (k/n - p)^2 = z^2 p (1 - p) / n; (0, 1) for n = 0.
-
-Independent truth only: CPAs worked out by hand in this file (written out in the comments),
-scenes built by construction (a chosen miss vector at a chosen time), invariants (turning,
-moving and mirroring a scene, swapping the ships, reversing time, scaling speeds),
-broadcasting shapes; headings built from ramps whose first failing sample follows from the
-construction; Wilson bounds worked out by hand (k = 0 and k = n in closed form), the score
-equation itself and its symmetries; nothing from ``cse1.systems.compliance`` or ``cse1.systems.sweep``.
+``cpa_tcpa(p_os, v_os, p_ts, v_ts) -> (dcpa, tcpa)``, broadcasting over (..., 2) arrays;
+``rule17_keeps_course(t, psi, t_onset, t_act, tolerance) -> (passed, t_fail)``, the course half
+of Rule 17(a)(i); ``wilson_interval(k, n, z=1.96) -> (lo, hi)``. Independent truth only: CPAs
+worked out by hand, scenes built by construction, invariants (turning, moving, mirroring,
+swapping, reversing time, scaling speeds), headings built from ramps, Wilson bounds in closed
+form and the score equation; nothing from ``cse1.systems.compliance`` or ``cse1.systems.sweep``.
+What each test checks and how wrong versions fail: ``docs/course.md``.
 """
 
 from __future__ import annotations
