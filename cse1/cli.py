@@ -470,7 +470,17 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"cse1 {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
+    _add_demo(sub)
+    _add_video(sub)
+    _add_grade(sub)
+    _add_run(sub)
+    _add_sweep(sub)
+    _add_course(sub)
+    return parser
 
+
+def _add_demo(sub) -> None:
+    """``cse1 demo``: the trials, the main job and their figures."""
     demo = sub.add_parser("demo", help="turning circle and zig-zag: figures, plot and JSON")
     demo.add_argument("--out", default="out", metavar="DIR", help="output directory (default: out)")
     demo.add_argument("--quick", action="store_true", help="short version (coarser step, short approach)")
@@ -478,6 +488,9 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--no-video", action="store_true", help="skip the rendered video and still")
     demo.set_defaults(func=_cmd_demo)
 
+
+def _add_video(sub) -> None:
+    """``cse1 video``: a manoeuvre rendered offscreen."""
     video = sub.add_parser("video", help="render a video of a manoeuvre offscreen (MP4 or GIF)")
     video.add_argument("what", choices=("demo", "turning", "zigzag"), help="what to show")
     video.add_argument("--out", required=True, metavar="FILE", help="output file, .mp4 or .gif")
@@ -491,6 +504,9 @@ def build_parser() -> argparse.ArgumentParser:
     video.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
     video.set_defaults(func=_cmd_video)
 
+
+def _add_grade(sub) -> None:
+    """``cse1 grade``: grade a notebook or a folder of them."""
     grade = sub.add_parser("grade", help="grade a student's notebook (or a folder of them)")
     grade.add_argument("notebook", nargs="?", metavar="NOTEBOOK", help="the notebook (.ipynb) to grade")
     grade.add_argument("--folder", metavar="DIR", help="grade every *.ipynb in DIR (needs --csv)")
@@ -503,6 +519,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="graded tests module to use instead of the lesson's (for writing and testing tests)")
     grade.set_defaults(func=_cmd_grade, parser=grade)
 
+
+def _add_run(sub) -> None:
+    """``cse1 run``: one scenario, on the LOS or the full GNC loop."""
     rn = sub.add_parser("run", help="run an encounter scenario (planner, COLREGs, LOS) and report the outcome")
     rn.add_argument("scenario", nargs="?", metavar="SCENARIO", help="built-in name or a .toml/.json file")
     rn.add_argument("--list", action="store_true", help="list the built-in scenarios")
@@ -529,6 +548,9 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
     rn.set_defaults(func=_cmd_run)
 
+
+def _add_sweep(sub) -> None:
+    """``cse1 sweep``: a Monte Carlo COLREGs sweep."""
     sw = sub.add_parser("sweep", help="a Monte Carlo COLREGs sweep: many encounters, judged by the rules, in parallel")
     src = sw.add_argument_group("what to run (exactly one)")
     src.add_argument("--suite", metavar="NAME", help="a scenario suite (cse1.systems.suites: thesis, imazu, congested)")
@@ -547,6 +569,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     sw.set_defaults(func=_cmd_sweep)
 
+
+def _add_course(sub) -> None:
+    """``cse1 course build``: student notebooks from the solutions."""
     crs = sub.add_parser("course", help="course machinery (student notebooks from the solutions)")
     crs_sub = crs.add_subparsers(dest="course_command", metavar="ACTION")
     crs_sub.required = True
@@ -555,7 +580,6 @@ def build_parser() -> argparse.ArgumentParser:
     cbuild.add_argument("--solutions", metavar="DIR", help="solution notebooks (default: course/solutions)")
     cbuild.add_argument("--lessons", metavar="DIR", help="student notebooks (default: lessons)")
     cbuild.set_defaults(func=_cmd_course_build)
-    return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1196,46 +1196,9 @@ class BezierPath:
             t = _unit(u_k + u_next)
         else:
             t = u_k
-        # P0..P3
-        head = np.empty((4, 2))
-        head[0] = p_k
-        if self._segments:
-            Pp = self._segments[-1].control_points
-            head[1] = 2 * Pp[7] - Pp[6]
-            head[2] = 4 * Pp[7] - 4 * Pp[6] + Pp[5]
-            head[3] = 8 * Pp[7] - 12 * Pp[6] + 6 * Pp[5] - Pp[4]  # (5.2.7) corrected, c3_next_points
-            first = False
-        else:
-            psi0 = self._psi0 if self._psi0 is not None else math.atan2(u_k[1], u_k[0])
-            t0v = np.array([math.cos(psi0), math.sin(psi0)])
-            d0 = min(0.5 * L, p.delta_min)
-            if p.corridor:
-                cr = abs(t0v[0] * u_k[1] - t0v[1] * u_k[0]) if float(t0v @ u_k) > 0 else 1.0
-                if cr > 0:
-                    d0 = min(d0, 0.5 * zeta / cr)
-            head[1:4] = p_k + np.outer([d0 / (2 * p.mu), d0 / p.mu, d0], t0v)
-            first = True
+        head, first = self._head_points(p_k, u_k, L, zeta)
         g = _Geometry(head, p_k, wp, t, u_k, L, u_next, L_next, zeta, next_zeta)
-        label = method
-
-        def place(corr: bool) -> Placement:
-            if method == "pragmatic":
-                return _place_pragmatic(g, p, corr)
-            return _place_optimal(g, p, method, corr)
-
-        pl = place(p.corridor)
-        if not pl.feasible:
-            if p.on_infeasible == "raise":
-                raise CurvatureInfeasibleError(
-                    f"segment {len(self._segments) + 1} ({p_k.tolist()} -> {wp.tolist()}): no {method} placement "
-                    f"meets kappa_max = {p.kappa_max} 1/m (least curved found: {pl.kappa:.4g} 1/m"
-                    f"{f', corridor zeta = {zeta:g} m' if p.corridor else ''}). Raise kappa_max, widen the corridor, "
-                    f"use heading='bisector' or method='brute', or on_infeasible='relax'."
-                )
-            if p.corridor:
-                pl2 = place(False)
-                if pl2.feasible or pl2.kappa < pl.kappa:
-                    pl, label = pl2, method + "+relaxed"
+        pl, label = self._placement(g, method)
         C = pl.control_points
         seg = BezierSegment(
             control_points=_readonly(C),
@@ -1257,6 +1220,54 @@ class BezierPath:
         self._last = None
         self._wps.append(wp)
         return seg
+
+    def _head_points(self, p_k: np.ndarray, u_k: np.ndarray, L: float, zeta: float) -> tuple[np.ndarray, bool]:
+        """P0..P3 of the next segment and whether it is the first: C^3 with the previous
+        segment ((5.2.7), corrected: :func:`c3_next_points`), or for the first one along the
+        initial heading, delta_min (or half the leg, or the corridor) from the start."""
+        p = self.params
+        head = np.empty((4, 2))
+        head[0] = p_k
+        if self._segments:
+            Pp = self._segments[-1].control_points
+            head[1] = 2 * Pp[7] - Pp[6]
+            head[2] = 4 * Pp[7] - 4 * Pp[6] + Pp[5]
+            head[3] = 8 * Pp[7] - 12 * Pp[6] + 6 * Pp[5] - Pp[4]  # (5.2.7) corrected, c3_next_points
+            return head, False
+        psi0 = self._psi0 if self._psi0 is not None else math.atan2(u_k[1], u_k[0])
+        t0v = np.array([math.cos(psi0), math.sin(psi0)])
+        d0 = min(0.5 * L, p.delta_min)
+        if p.corridor:
+            cr = abs(t0v[0] * u_k[1] - t0v[1] * u_k[0]) if float(t0v @ u_k) > 0 else 1.0
+            if cr > 0:
+                d0 = min(d0, 0.5 * zeta / cr)
+        head[1:4] = p_k + np.outer([d0 / (2 * p.mu), d0 / p.mu, d0], t0v)
+        return head, True
+
+    def _placement(self, g: "_Geometry", method: str) -> tuple[Placement, str]:
+        """P4..P7 by ``method`` within the corridor; if no placement meets kappa_max: raise
+        (``on_infeasible="raise"``) or take the least curved with the corridor dropped."""
+        p = self.params
+
+        def place(corr: bool) -> Placement:
+            if method == "pragmatic":
+                return _place_pragmatic(g, p, corr)
+            return _place_optimal(g, p, method, corr)
+
+        pl, label = place(p.corridor), method
+        if not pl.feasible:
+            if p.on_infeasible == "raise":
+                raise CurvatureInfeasibleError(
+                    f"segment {len(self._segments) + 1} ({g.p_k.tolist()} -> {g.p_k1.tolist()}): no {method} placement "
+                    f"meets kappa_max = {p.kappa_max} 1/m (least curved found: {pl.kappa:.4g} 1/m"
+                    f"{f', corridor zeta = {g.zeta:g} m' if p.corridor else ''}). Raise kappa_max, widen the corridor, "
+                    f"use heading='bisector' or method='brute', or on_infeasible='relax'."
+                )
+            if p.corridor:
+                pl2 = place(False)
+                if pl2.feasible or pl2.kappa < pl.kappa:
+                    pl, label = pl2, method + "+relaxed"
+        return pl, label
 
     def extend(self, waypoints, **kwargs: Any) -> list[BezierSegment]:
         """Add several WPs in order (each with :meth:`add_waypoint`; with ``heading="bisector"`` the

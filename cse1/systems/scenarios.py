@@ -241,14 +241,20 @@ class Scenario:
     h: float = H
 
     def __post_init__(self) -> None:
-        def put(key: str, value: Any) -> None:
-            object.__setattr__(self, key, value)
-
         if not isinstance(self.name, str) or not self.name.strip():
             raise ScenarioError(f"Scenario.name must be a non-empty string, got {_show(self.name)}")
         if not isinstance(self.description, str):
             raise ScenarioError(f"Scenario.description must be a string, got {_show(self.description)}")
-        # map
+        self._check_map()
+        self._check_scalars()
+        self._check_ships()
+
+    def _put(self, key: str, value: Any) -> None:
+        object.__setattr__(self, key, value)
+
+    def _check_map(self) -> None:
+        """The obstacle grid, the cell, the start and the goal (inside the map, in free water)."""
+        put = self._put
         try:
             obs = np.array(self.obstacles)
         except Exception:  # noqa: BLE001  (anything numpy cannot make an array of)
@@ -276,7 +282,10 @@ class Scenario:
             why = _point_problem(obs, cell, p[0], p[1])
             if why:
                 raise ScenarioError(f"Scenario.{key} = {_show(p)} {why}")
-        # scalars
+
+    def _check_scalars(self) -> None:
+        """Speeds, distances, times and the seed."""
+        put = self._put
         put("speed", _real(self.speed, "Scenario.speed", "m/s", low=0.0, strict=True))
         put("start_speed", _real(self.start_speed, "Scenario.start_speed", "m/s", low=0.0))
         put("acceptance", _real(self.acceptance, "Scenario.acceptance", "m", low=0.0, strict=True))
@@ -293,7 +302,10 @@ class Scenario:
         if not _is_int(self.seed) or self.seed < 0:
             raise ScenarioError(f"Scenario.seed must be a non-negative integer, got {_show(self.seed)}")
         put("seed", int(self.seed))
-        # ships
+
+    def _check_ships(self) -> None:
+        """The target ships (unique names) and the rules expected for them."""
+        put = self._put
         if isinstance(self.ships, TargetShipSpec):
             put("ships", (self.ships,))
         if isinstance(self.ships, (str, bytes)) or not isinstance(self.ships, Iterable):
