@@ -12,6 +12,7 @@ import math
 from typing import Any, Self
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1.errors import NonFiniteError, NonFiniteParameterError, ParameterError, ShapeError
 
@@ -45,7 +46,7 @@ def non_negative(value: Any, name: str, unit: str = "-") -> float:
     return v
 
 
-def matrix3(value: Any, name: str) -> np.ndarray:
+def matrix3(value: ArrayLike, name: str) -> np.ndarray:
     """``value`` as a finite 3x3 float matrix; a (3,) vector is taken as its diagonal."""
     try:
         a = np.array(value, dtype=float)
@@ -69,7 +70,7 @@ def integer(value: Any, name: str, minimum: int) -> int:
     return int(value)
 
 
-def cell_size(cell: Any) -> tuple[float, float]:
+def cell_size(cell: ArrayLike) -> tuple[float, float]:
     """``cell`` as a pair (dX, dY) of positive floats [m] (a grid's cell size)."""
     try:
         a, b = cell
@@ -78,7 +79,7 @@ def cell_size(cell: Any) -> tuple[float, float]:
     return positive(a, "cell[0] (dX)", "m"), positive(b, "cell[1] (dY)", "m")
 
 
-def occupancy_grid(occupancy: Any) -> np.ndarray:
+def occupancy_grid(occupancy: ArrayLike) -> np.ndarray:
     """``occupancy`` as a non-empty 2-D bool grid (0/1 accepted); ``grid[i, j]`` is the cell
     centred at ((i + 1/2) dX, (j + 1/2) dY)."""
     occ = np.asarray(occupancy)
@@ -91,7 +92,7 @@ def occupancy_grid(occupancy: Any) -> np.ndarray:
     return occ
 
 
-def vector(value: Any, n: int, name: str, what: str) -> tuple[float, ...]:
+def vector(value: ArrayLike, n: int, name: str, what: str) -> tuple[float, ...]:
     """``value`` as a tuple of ``n`` finite floats; ``what`` describes it in the error."""
     try:
         arr = np.asarray(value, dtype=float)
@@ -104,7 +105,7 @@ def vector(value: Any, n: int, name: str, what: str) -> tuple[float, ...]:
     return tuple(float(v) for v in arr)
 
 
-def as_points(value, name: str, allow_empty: bool = False) -> np.ndarray:
+def as_points(value: ArrayLike, name: str, allow_empty: bool = False) -> np.ndarray:
     """``value`` as a finite (n, 2) float array of North-East points (a read-only copy).
 
     Raises ShapeError / NonFiniteError naming ``name``; ``allow_empty`` accepts no points.

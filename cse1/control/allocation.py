@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1.checks import Params, positive
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
@@ -128,7 +129,7 @@ def _weighted_transpose(B: np.ndarray, W) -> np.ndarray:
     return np.linalg.solve(Wa, B.T)
 
 
-def generalized_inverse_matrix(B_e=None, W=None) -> np.ndarray:
+def generalized_inverse_matrix(B_e: ArrayLike | None = None, W: ArrayLike | None = None) -> np.ndarray:
     """T_W^dagger = W^-1 B_e^T (B_e W^-1 B_e^T)^-1 of (C.1b), shape (5, 3).
 
     With W = I this is the Moore-Penrose pseudoinverse (C.2). (The thesis prints
@@ -163,7 +164,8 @@ def generalized_inverse_matrix(B_e=None, W=None) -> np.ndarray:
     return np.linalg.solve(G, WinvBT.T).T  # W^-1 B^T G^-1 (G symmetric)
 
 
-def generalized_inverse(tau, B_e=None, W=None) -> np.ndarray:
+def generalized_inverse(tau: ArrayLike, B_e: ArrayLike | None = None,
+                        W: ArrayLike | None = None) -> np.ndarray:
     """u_e = W^-1 B_e^T (B_e W^-1 B_e^T)^-1 tau, the generalised inverse allocation (C.1).
 
     The solution of (2.2.9) with f = u_e: the command of least weighted norm u^T W u that gives
@@ -219,7 +221,7 @@ def _as_tau_array(tau) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 
 
-def vsp_polar(u_e) -> np.ndarray:
+def vsp_polar(u_e: ArrayLike) -> np.ndarray:
     """VSP thrust magnitudes and angles from u_e (C.4): [u_1, alpha_1, u_2, alpha_2].
 
     u_i = sqrt(u_ix^2 + u_iy^2) [N] and alpha_i = atan2(u_iy, u_ix) [rad] in (-pi, pi], measured
@@ -238,7 +240,7 @@ def vsp_polar(u_e) -> np.ndarray:
     return _vsp_polar(u)
 
 
-def vsp_cartesian(polar, bt=0.0) -> np.ndarray:
+def vsp_cartesian(polar: ArrayLike, bt: ArrayLike = 0.0) -> np.ndarray:
     """u_e from VSP magnitudes and angles, the inverse of :func:`vsp_polar` (C.3).
 
     u_ix = u_i cos(alpha_i), u_iy = u_i sin(alpha_i) (K_i = 1: magnitudes are forces in N).
@@ -901,13 +903,13 @@ def _warm(warm_start) -> tuple[float, float, float] | None:
 
 
 def allocate(
-    tau,
+    tau: ArrayLike,
     limits: ThrusterLimits | None = None,
     layout: ThrusterLayout | None = None,
     params: AllocationParams | None = None,
     *,
-    B_e=None,
-    warm_start=None,
+    B_e: ArrayLike | None = None,
+    warm_start: ArrayLike | None = None,
 ) -> Allocation:
     """Thruster commands u_e for tau within the thrust limits: problem (*) of ``docs/allocation.md``.
 

@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1.checks import Params, as_points
 from cse1.errors import ParameterError
@@ -128,7 +129,7 @@ class WaypointRun:
 
 def follow_waypoints(
     sim: Simulator,
-    waypoints,
+    waypoints: ArrayLike,
     speed: float = 0.2,
     acceptance: float = 0.5,
     T_max: float = 600.0,

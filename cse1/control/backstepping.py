@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.checks import Params
@@ -105,15 +106,15 @@ class BacksteppingOutput:
 
 
 def backstepping_law(
-    eta,
-    nu,
-    eta_d,
-    eta_d_s,
-    eta_d_s2,
+    eta: ArrayLike,
+    nu: ArrayLike,
+    eta_d: ArrayLike,
+    eta_d_s: ArrayLike,
+    eta_d_s2: ArrayLike,
     v_d: float,
     v_d_s: float = 0.0,
     v_d_t: float = 0.0,
-    b_hat=(0.0, 0.0, 0.0),
+    b_hat: ArrayLike = (0.0, 0.0, 0.0),
     *,
     model: DesignModel,
     gains: BacksteppingGains,
@@ -240,7 +241,8 @@ class ManeuveringController:
         #: its s-derivative eta_d^s there
         self.reference_s: np.ndarray | None = None
 
-    def output(self, eta, nu, t: float, b_hat=(0.0, 0.0, 0.0)) -> BacksteppingOutput:
+    def output(self, eta: ArrayLike, nu: ArrayLike, t: float,
+               b_hat: ArrayLike = (0.0, 0.0, 0.0)) -> BacksteppingOutput:
         """The control law at the current s (no state change)."""
         s = self.s
         v_d, v_d_s, v_d_t = self.speed(s, t)
@@ -264,7 +266,8 @@ class ManeuveringController:
         self.reference, self.reference_s = args[2], args[3]
         return _law(*args, *vs, b, self.model, self.gains)
 
-    def update(self, eta, nu, t: float, dt: float, b_hat=(0.0, 0.0, 0.0)) -> np.ndarray:
+    def update(self, eta: ArrayLike, nu: ArrayLike, t: float, dt: float,
+               b_hat: ArrayLike = (0.0, 0.0, 0.0)) -> np.ndarray:
         """tau [N, N, N m] for this step, then advance s by s_dot dt (forward Euler). Returns tau."""
         dt = checks.non_negative(dt, "dt", "s")
         out = self.output(eta, nu, t, b_hat)

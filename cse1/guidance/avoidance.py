@@ -21,6 +21,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.checks import Params
@@ -131,7 +132,7 @@ class Manoeuvre:
     reason: str
 
 
-def predict(pose, speed: float, alteration: float, stop: bool, params: ManoeuvreParams,
+def predict(pose: ArrayLike, speed: float, alteration: float, stop: bool, params: ManoeuvreParams,
             speed0: float | None = None) -> np.ndarray:
     """The OS's predicted positions (n, 2) [m] at t = 0, step, ..., horizon.
 
@@ -249,8 +250,10 @@ def _assess(pose, U: float, alt: float, stop: bool, ships: Sequence[Duty], safe:
     return 6, dmins, False
 
 
-def holds(pose, speed: float, ships: Sequence[Duty], safe_distance: float, *, target_distance: float | None = None,
-          obstacles=None, cell=(3.0, 3.0), speed0: float | None = None, params: ManoeuvreParams | None = None) -> bool:
+def holds(pose: ArrayLike, speed: float, ships: Sequence[Duty], safe_distance: float, *,
+          target_distance: float | None = None, obstacles: ArrayLike | None = None,
+          cell: ArrayLike = (3.0, 3.0), speed0: float | None = None,
+          params: ManoeuvreParams | None = None) -> bool:
     """Whether keeping the heading of ``pose`` at ``speed`` honours every duty with every TS beyond
     the target distance (tier 0 or 1 of :func:`choose_manoeuvre`, the candidate "no alteration")."""
     p = ManoeuvreParams() if params is None else params
@@ -261,9 +264,10 @@ def holds(pose, speed: float, ships: Sequence[Duty], safe_distance: float, *, ta
     return tier <= 1
 
 
-def choose_manoeuvre(pose, speed: float, ships: Sequence[Duty], safe_distance: float, *,
-                     target_distance: float | None = None, obstacles=None, cell=(3.0, 3.0),
-                     prefer: float = 0.0, prefer_stop: bool = False, speed0: float | None = None,
+def choose_manoeuvre(pose: ArrayLike, speed: float, ships: Sequence[Duty], safe_distance: float, *,
+                     target_distance: float | None = None, obstacles: ArrayLike | None = None,
+                     cell: ArrayLike = (3.0, 3.0), prefer: float = 0.0, prefer_stop: bool = False,
+                     speed0: float | None = None,
                      params: ManoeuvreParams | None = None) -> Manoeuvre:
     """The smallest apparent alteration of course (or a stop) that honours the duties.
 

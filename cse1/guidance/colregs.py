@@ -19,8 +19,10 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.checks import Params
@@ -198,7 +200,8 @@ class Geometry:
     tcpa: float
 
 
-def geometry(os_pose, os_velocity, ts_pose, ts_velocity) -> Geometry:
+def geometry(os_pose: ArrayLike, os_velocity: ArrayLike, ts_pose: ArrayLike,
+             ts_velocity: ArrayLike) -> Geometry:
     """Relative geometry of the TS with respect to the OS.
 
     Parameters
@@ -247,7 +250,8 @@ def geometry(os_pose, os_velocity, ts_pose, ts_velocity) -> Geometry:
 
 
 def classify(
-    os_pose, os_velocity, ts_pose, ts_velocity, params: ColregsParams = ColregsParams()
+    os_pose: ArrayLike, os_velocity: ArrayLike, ts_pose: ArrayLike, ts_velocity: ArrayLike,
+    params: ColregsParams = ColregsParams()
 ) -> Encounter:
     """Encounter type of the OS with respect to the TS (Rules 13-15, 17; 4.2.5, Fig. 4.2.5).
 
@@ -324,7 +328,7 @@ def _classify_geometry(g: Geometry, p: ColregsParams, dcpa_max: float | None = N
     return Encounter.STAND_ON
 
 
-def beam_offsets(os_pose, ts_pose, heading_os: float) -> tuple[float, float]:
+def beam_offsets(os_pose: ArrayLike, ts_pose: ArrayLike, heading_os: float) -> tuple[float, float]:
     """The two beam tests of past and clear [m]: the OS's position along the TS's heading (> 0:
     ahead of the TS's beam) and the TS's along ``heading_os`` [rad] (> 0: ahead of the OS's
     beam, taken at that heading so that the OS's own turns cannot flip it). A sign that changes
@@ -437,7 +441,8 @@ class EncounterTracker:
         o = self.params.overtaking_bearing
         return self.state is Encounter.STAND_ON and self.onset is not None and abs(self.onset.beta) > o
 
-    def update(self, os_pose, os_vel, ts_pose, ts_vel) -> Encounter:
+    def update(self, os_pose: ArrayLike, os_vel: ArrayLike, ts_pose: ArrayLike,
+               ts_vel: ArrayLike) -> Encounter:
         """Advance the state machine with the current geometry and return the active rule.
 
         Parameters
@@ -482,7 +487,7 @@ class EncounterTracker:
         self.last_geometry = g
         return self.state
 
-    def take_side(self, os_pose, ts_pose, band: float) -> Encounter:
+    def take_side(self, os_pose: ArrayLike, ts_pose: ArrayLike, band: float) -> Encounter:
         """A held overtaking passes on the side the OS is on: OT_p becomes OT_s once the OS is
         more than ``band`` [m] to the TS's starboard of its track (and the mirror). Rule 13
         leaves the side to the overtaking vessel; an OS put on the other side (by a give-way
@@ -626,7 +631,7 @@ class AvoidanceRegion:
     y_port: float
     y_stbd: float
 
-    def to_ts_frame(self, points) -> np.ndarray:
+    def to_ts_frame(self, points: ArrayLike) -> np.ndarray:
         """NE points (n, 2) [m] in {t} (x_t forward, y_t starboard of the TS)."""
         p = np.asarray(points, dtype=float).reshape(-1, 2)
         x0, y0, psi = self.ts_pose
@@ -643,13 +648,14 @@ class AvoidanceRegion:
                         [self.x_fore, self.y_stbd], [self.x_aft, self.y_stbd]])
         return np.column_stack([x0 + c * loc[:, 0] - s * loc[:, 1], y0 + s * loc[:, 0] + c * loc[:, 1]])
 
-    def contains(self, points) -> np.ndarray:
+    def contains(self, points: ArrayLike) -> np.ndarray:
         """Whether NE points (n, 2) [m] lie in the closed rectangle (bool array (n,))."""
         q = self.to_ts_frame(points)
         return ((q[:, 0] >= self.x_aft) & (q[:, 0] <= self.x_fore)
                 & (q[:, 1] >= self.y_port) & (q[:, 1] <= self.y_stbd))
 
-    def cells(self, shape: tuple[int, int], cell: tuple[float, float], rasterise: str = "centre") -> np.ndarray:
+    def cells(self, shape: tuple[int, int], cell: tuple[float, float],
+              rasterise: Literal["centre", "overlap"] = "centre") -> np.ndarray:
         """Grid cells (``grid[i, j]`` centred at ((i+1/2) dX, (j+1/2) dY)) the region blocks.
 
         ``rasterise="centre"``: the cells whose centre lies in the closed rectangle (the
@@ -666,7 +672,7 @@ class AvoidanceRegion:
         return self.contains(np.column_stack([cx.ravel(), cy.ravel()])).reshape(nx, ny)
 
 
-def rectangle_cells(corners, shape: tuple[int, int], cell: tuple[float, float]) -> np.ndarray:
+def rectangle_cells(corners: ArrayLike, shape: tuple[int, int], cell: tuple[float, float]) -> np.ndarray:
     """Cells of an (nx, ny) grid whose area overlaps the rectangle ``corners`` (4, 2), in order.
 
     Only rectangles: the test uses the directions of the first two edges as the separating
@@ -702,9 +708,9 @@ def rectangle_cells(corners, shape: tuple[int, int], cell: tuple[float, float]) 
 
 def avoidance_region(
     rule: Encounter,
-    os_pose,
+    os_pose: ArrayLike,
     os_speed: float,
-    ts_pose,
+    ts_pose: ArrayLike,
     ts_speed: float,
     ts_radius: float,
     params: RegionParams = RegionParams(),
@@ -797,7 +803,8 @@ def avoidance_region(
     return AvoidanceRegion(rule, (float(p2[0]), float(p2[1]), float(p2[2])), aft, fore, y_port, y_stbd)
 
 
-def disk_cells(centre, radius: float, shape: tuple[int, int], cell: tuple[float, float]) -> np.ndarray:
+def disk_cells(centre: ArrayLike, radius: float, shape: tuple[int, int],
+               cell: tuple[float, float]) -> np.ndarray:
     """Cells whose closed rectangle meets the closed disk (centre [m], radius [m])."""
     cx, cy = float(centre[0]), float(centre[1])
     nx, ny = int(shape[0]), int(shape[1])
@@ -809,7 +816,8 @@ def disk_cells(centre, radius: float, shape: tuple[int, int], cell: tuple[float,
     return (qx - cx) ** 2 + (qy - cy) ** 2 <= radius**2
 
 
-def point_cells(point, shape: tuple[int, int], cell: tuple[float, float], tol: float = 1e-9) -> np.ndarray:
+def point_cells(point: ArrayLike, shape: tuple[int, int], cell: tuple[float, float],
+                tol: float = 1e-9) -> np.ndarray:
     """Cells whose closed rectangle contains the point (1, 2 or 4 cells; none if outside)."""
     return disk_cells(point, tol, shape, cell)
 
@@ -818,7 +826,7 @@ def escape_corridor(
     blocked: np.ndarray,
     forbidden: np.ndarray,
     start_cells: np.ndarray,
-    away_from,
+    away_from: ArrayLike,
     cell: tuple[float, float],
 ) -> np.ndarray | None:
     """Cells to cut out of avoidance regions so the OS can leave them (the trap fix).

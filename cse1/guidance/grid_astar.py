@@ -20,6 +20,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.errors import InputError
@@ -57,7 +58,7 @@ class GridAStarResult:
     computation_time: float
 
 
-def grid_astar(occupancy, cell, start, goal) -> GridAStarResult:
+def grid_astar(occupancy: ArrayLike, cell: ArrayLike, start: ArrayLike, goal: ArrayLike) -> GridAStarResult:
     """Shortest 8-connected cell-centre path from the start's cell to the goal's cell.
 
     Parameters

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.checks import Params
@@ -329,7 +330,8 @@ def primitive_cells(x0: float, y0: float, psi0: float, kappa: float, length: flo
     return out
 
 
-def thesis_segment_cells(p_parent, p_child, cell: tuple[float, float]) -> set[tuple[int, int]]:
+def thesis_segment_cells(p_parent: ArrayLike, p_child: ArrayLike,
+                         cell: tuple[float, float]) -> set[tuple[int, int]]:
     """Cells the thesis' Bresenham-style check looks at for a straight primitive (4.2.8)-(4.2.9).
 
     With a = (x_c - x_p) / (y_c - y_p) (4.2.8): if |a| >= 1, x is the major dimension and the
@@ -371,7 +373,7 @@ def _thesis_arc_cells(x0, y0, psi0, kappa, length, dX, dY) -> set[tuple[int, int
     return out
 
 
-def primitive_collides(occupancy, cell: tuple[float, float], x0: float, y0: float, psi0: float,
+def primitive_collides(occupancy: ArrayLike, cell: tuple[float, float], x0: float, y0: float, psi0: float,
                        kappa: float, length: float, tol: float = 1e-9) -> bool:
     """Whether a primitive touches an obstructed cell or leaves the map (exact, closed cells).
 
@@ -550,7 +552,7 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % _TWO_PI - math.pi
 
 
-def euclidean_heuristic(x: float, y: float, goal, goal_radius: float = 0.0) -> float:
+def euclidean_heuristic(x: float, y: float, goal: ArrayLike, goal_radius: float = 0.0) -> float:
     """Euclidean estimate of the remaining path length [m] (4.1.9), reduced by the acceptance radius.
 
     h = max(0, sqrt((x_t - x)^2 + (y_t - y)^2) - r). With r = 0 this is (4.1.9). Any path
@@ -561,7 +563,7 @@ def euclidean_heuristic(x: float, y: float, goal, goal_radius: float = 0.0) -> f
     return max(0.0, d - goal_radius)
 
 
-def turn_lower_bound(x: float, y: float, psi: float, goal, goal_radius: float = 0.0) -> float:
+def turn_lower_bound(x: float, y: float, psi: float, goal: ArrayLike, goal_radius: float = 0.0) -> float:
     """Least total heading change [rad] any path from the pose must make to reach the goal disc.
 
     Let alpha = |wrap(bearing to the goal - psi)| and D the distance. Any path from (x, y)
@@ -580,7 +582,7 @@ def turn_lower_bound(x: float, y: float, psi: float, goal, goal_radius: float = 
     return max(0.0, alpha - math.asin(min(1.0, goal_radius / d)))
 
 
-def neural_heuristic(x: float, y: float, psi: float, goal, z: float, goal_radius: float = 0.0,
+def neural_heuristic(x: float, y: float, psi: float, goal: ArrayLike, z: float, goal_radius: float = 0.0,
                      turn_penalty: float = 1.0) -> float:
     """The neural-activity heuristic of 4.2.2 with an admissible heading term [m].
 
@@ -600,7 +602,7 @@ def neural_heuristic(x: float, y: float, psi: float, goal, z: float, goal_radius
     )
 
 
-def occupancy_from_activity(activity) -> np.ndarray:
+def occupancy_from_activity(activity: ArrayLike) -> np.ndarray:
     """Obstructed cells of a minimisation landscape, z > 0 (4.2.6), as a bool array."""
     z = np.asarray(activity, dtype=float)
     if z.ndim != 2:
@@ -766,13 +768,13 @@ def _free_component_reaches(occ: np.ndarray, cell, start_xy, goal_xy, r: float) 
 
 
 def plan(
-    occupancy,
-    cell,
-    start,
-    goal,
+    occupancy: ArrayLike,
+    cell: ArrayLike,
+    start: ArrayLike,
+    goal: ArrayLike,
     primitives: Literal["straight", "kinematic"] = "straight",
     heuristic: Literal["euclidean", "neural"] = "euclidean",
-    activity=None,
+    activity: ArrayLike | None = None,
     params: HybridAStarParams | None = None,
     *,
     record_tree: bool = True,

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.checks import Params
@@ -203,7 +204,7 @@ def _segment(p_k: Any, p_k1: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, b
 # --------------------------------------------------------------------------------------------
 
 
-def path_tangential_angle(p_k: Any, p_k1: Any) -> float | np.ndarray:
+def path_tangential_angle(p_k: ArrayLike, p_k1: ArrayLike) -> float | np.ndarray:
     """Path-tangential angle psi_p (5.4.1b) of the segment from ``p_k`` to ``p_k1`` [rad].
 
     Parameters
@@ -229,7 +230,9 @@ def path_tangential_angle(p_k: Any, p_k1: Any) -> float | np.ndarray:
     return float(psi) if single else psi
 
 
-def along_cross_track(p: Any, p_k: Any, p_k1: Any) -> tuple[float, float] | tuple[np.ndarray, np.ndarray]:
+def along_cross_track(
+    p: ArrayLike, p_k: ArrayLike, p_k1: ArrayLike
+) -> tuple[float, float] | tuple[np.ndarray, np.ndarray]:
     """Along-track distance s and cross-track error e (5.4.2) of ``p`` from a segment [m].
 
     ``[s, e]^T = R_p(psi_p)^T (p - p_k)``: s from ``p_k`` along the segment (negative before
@@ -269,7 +272,7 @@ def along_cross_track(p: Any, p_k: Any, p_k1: Any) -> tuple[float, float] | tupl
     return s, e
 
 
-def los_heading(p: Any, p_k: Any, p_k1: Any, lookahead: float = 3.0) -> float | np.ndarray:
+def los_heading(p: ArrayLike, p_k: ArrayLike, p_k1: ArrayLike, lookahead: float = 3.0) -> float | np.ndarray:
     """Desired heading psi_d = psi_p + atan(-e / Delta) of the LOS law (5.4.1) [rad].
 
     Parameters
@@ -301,7 +304,7 @@ def los_heading(p: Any, p_k: Any, p_k1: Any, lookahead: float = 3.0) -> float | 
     return float(psi_d) if np.ndim(psi_d) == 0 else psi_d
 
 
-def in_acceptance(p: Any, wp: Any, r: float = 0.5) -> bool | np.ndarray:
+def in_acceptance(p: ArrayLike, wp: ArrayLike, r: float = 0.5) -> bool | np.ndarray:
     """Whether ``p`` is inside the circle of acceptance (5.4.3) of radius ``r`` about ``wp``.
 
     ``(x_wp - x)^2 + (y_wp - y)^2 <= r^2`` (the boundary counts as inside).
@@ -409,7 +412,7 @@ class LOSGuidance:
     def params(self) -> LOSParams:
         return self._params
 
-    def set_path(self, waypoints: Any, origin: Any) -> None:
+    def set_path(self, waypoints: ArrayLike, origin: ArrayLike) -> None:
         """Replace the path: ``origin -> waypoints[0] -> ... -> waypoints[-1]``; k = 0.
 
         Parameters
@@ -500,7 +503,7 @@ class LOSGuidance:
         return np.array(self._wps[self._k :])
 
     # ---------------------------------------------------------------- guidance
-    def update(self, position: Any) -> LOSCommand:
+    def update(self, position: ArrayLike) -> LOSCommand:
         """Advance the waypoint index for the boat at ``position`` and return the LOS command.
 
         Parameters

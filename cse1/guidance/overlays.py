@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.checks import as_points
@@ -166,7 +167,7 @@ def _pair(value, name: str) -> tuple:
     return a, b
 
 
-def cell_centres(ij, cell) -> np.ndarray:
+def cell_centres(ij: ArrayLike, cell: ArrayLike) -> np.ndarray:
     """Centres of grid cells ``ij`` (k, 2) integer indices: ((i + ½)dX, (j + ½)dY) [m]."""
     ij = np.asarray(ij, dtype=float).reshape(-1, 2)
     return (ij + 0.5) * np.asarray(cell, dtype=float)

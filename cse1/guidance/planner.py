@@ -23,6 +23,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.checks import Params
@@ -400,7 +401,8 @@ class RecedingHorizonPlanner:
     def _inside_map(self, p: np.ndarray) -> bool:
         return 0.0 <= p[0] <= self.extent[0] and 0.0 <= p[1] <= self.extent[1]
 
-    def update(self, t: float, os_pose, os_velocity, ships: Sequence[TargetShip], ship_velocities) -> PlannerOutput:
+    def update(self, t: float, os_pose: ArrayLike, os_velocity: ArrayLike, ships: Sequence[TargetShip],
+               ship_velocities: ArrayLike) -> PlannerOutput:
         """One planner step at time ``t`` [s].
 
         Parameters

@@ -18,8 +18,10 @@ import math
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
@@ -133,7 +135,9 @@ THESIS_TARGET_SHIPS: dict[str, tuple[float, float, float, float]] = {
 }
 
 
-def thesis_target_ship(name: str, motion: str = "straight", radius: float = TS_RADIUS) -> TargetShipSpec:
+def thesis_target_ship(name: Literal["HO", "GW", "OTp", "OTs", "SO"],
+                       motion: Literal["straight", "random_walk"] = "straight",
+                       radius: float = TS_RADIUS) -> TargetShipSpec:
     """The TS of one thesis encounter scenario (6.4.2), speeds as fractions of U = 0.2 m/s.
 
     Parameters
@@ -340,7 +344,7 @@ class World:
         x0, y0 = _point(os_position, "os_position")
         return np.array([math.hypot(ts.x - x0, ts.y - y0) for ts in self.target_ships()])
 
-    def detected(self, os_position, radius: float | None = None) -> tuple[int, ...]:
+    def detected(self, os_position: ArrayLike, radius: float | None = None) -> tuple[int, ...]:
         """Indices of the TS in the detection region R_d of the OS.
 
         A TS is detected when the distance from the OS position to the TS centre is <= r_d
@@ -351,7 +355,7 @@ class World:
         d = self._distances(os_position)
         return tuple(int(k) for k in np.flatnonzero(d <= r))
 
-    def collision(self, os_position, os_radius: float) -> tuple[int, ...]:
+    def collision(self, os_position: ArrayLike, os_radius: float) -> tuple[int, ...]:
         """Indices of the TS whose disk overlaps or touches the OS disk.
 
         Disks overlap when the centre distance is <= os_radius + TS radius [m] (touching counts).
@@ -372,7 +376,7 @@ class World:
             out.append(np.array(pts, dtype=float).reshape(-1, 2))
         return tuple(out)
 
-    def overlays(self, os_pose=None, only_detected: bool = False, **extra) -> Overlays:
+    def overlays(self, os_pose: ArrayLike | None = None, only_detected: bool = False, **extra) -> Overlays:
         """The guidance picture: obstacle cells, TS snapshots and tracks, and r_d.
 
         Parameters

@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.checks import Params
@@ -67,7 +68,7 @@ class ObserverGains(Params):
         return cls(np.eye(3), np.diag([0.1, 0.1, 0.02]), np.diag([0.1, 0.1, 0.05]))
 
 
-def gain_conditions(gains: ObserverGains, D=None) -> dict[str, bool]:
+def gain_conditions(gains: ObserverGains, D: ArrayLike | None = None) -> dict[str, bool]:
     """The stability conditions of 5.1 (list in ``docs/observer.md``), each True or False.
 
     Keys: "D + D^T >= 0" (only if D is given), "L1, L2, L3 symmetric positive definite",
@@ -143,7 +144,7 @@ class PassiveObserver:
         self._L1, self._L2, self._L3 = self.gains.L1, self.gains.L2, self.gains.L3
         self.reset(eta0)
 
-    def reset(self, eta0=(0.0, 0.0, 0.0)) -> None:
+    def reset(self, eta0: ArrayLike = (0.0, 0.0, 0.0)) -> None:
         e = np.asarray(eta0, dtype=float)
         if e.shape != (3,) or not np.all(np.isfinite(e)):
             raise ShapeError(f"eta0 must be a finite (x, y, psi), got {eta0!r}")
@@ -152,7 +153,7 @@ class PassiveObserver:
         self.b_hat = np.zeros(3)
         self._psi = float(e[2])
 
-    def derivatives(self, y, tau) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def derivatives(self, y: ArrayLike | None, tau: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(eta_hat_dot, nu_hat_dot, b_hat_dot) of (5.1.1) for measurement y (or None) and tau."""
         tau = np.asarray(tau, dtype=float)
         if y is None:
@@ -170,7 +171,7 @@ class PassiveObserver:
         b_dot = self._L3 @ e
         return eta_dot, nu_dot, b_dot
 
-    def update(self, y, tau, dt: float) -> None:
+    def update(self, y: ArrayLike | None, tau: ArrayLike, dt: float) -> None:
         """Advance by dt [s] with measurement y = (x, y, psi) (None: dead reckoning) and tau in {b}."""
         dt = checks.positive(dt, "dt", "s")
         if y is not None:
@@ -218,7 +219,7 @@ class GNSSCompass:
         self._rng = np.random.default_rng(self.seed)
         self._next = 0.0
 
-    def measure(self, t: float, eta) -> np.ndarray | None:
+    def measure(self, t: float, eta: ArrayLike) -> np.ndarray | None:
         """The measurement at time t [s] of the true pose eta, or None (no sample / dropout)."""
         if t + 1e-12 < self._next:
             return None

@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.errors import ParameterError
@@ -62,7 +63,8 @@ class DesignModel:
         U = checks.non_negative(U, "U", "m/s")
         return cls(mass_matrix(p), damping_matrix(np.array([U, 0.0, 0.0]), p))
 
-    def nu_dot(self, nu, tau, b=(0.0, 0.0, 0.0), psi: float = 0.0) -> np.ndarray:
+    def nu_dot(self, nu: ArrayLike, tau: ArrayLike, b: ArrayLike = (0.0, 0.0, 0.0),
+               psi: float = 0.0) -> np.ndarray:
         """nu_dot of (3.2.1b) [m/s^2, m/s^2, rad/s^2]; b is the NE-frame bias [N, N, N m]."""
         c, s = math.cos(psi), math.sin(psi)
         b = np.asarray(b, dtype=float)

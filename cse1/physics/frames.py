@@ -12,6 +12,7 @@ simulator and the renderer alike; every mapping is its own inverse. Docs: ``docs
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = [
     "ned_to_mujoco",
@@ -27,7 +28,7 @@ __all__ = [
 BODY_TO_MUJOCO = np.diag([1.0, -1.0, -1.0])
 
 
-def ned_to_mujoco(p) -> np.ndarray:
+def ned_to_mujoco(p: ArrayLike) -> np.ndarray:
     """World point or vector in {n} (x North, y East[, z down]) to MuJoCo world coordinates.
 
     Accepts shape (2,), (3,) or (..., 2/3); a 2-vector gets z = 0 (the water surface).
@@ -38,19 +39,19 @@ def ned_to_mujoco(p) -> np.ndarray:
     return p * np.array([1.0, -1.0, -1.0])
 
 
-def mujoco_to_ned(p) -> np.ndarray:
+def mujoco_to_ned(p: ArrayLike) -> np.ndarray:
     """MuJoCo world point or vector to {n} (x North, y East, z down); inverse of the above."""
     p = np.asarray(p, dtype=float)
     return p * np.array([1.0, -1.0, -1.0])
 
 
-def body_to_mujoco(v) -> np.ndarray:
+def body_to_mujoco(v: ArrayLike) -> np.ndarray:
     """Vector in {b} (x forward, y starboard, z down) to MuJoCo's body frame (y port, z up)."""
     v = np.asarray(v, dtype=float)
     return v * np.array([1.0, -1.0, -1.0])
 
 
-def mujoco_to_body(v) -> np.ndarray:
+def mujoco_to_body(v: ArrayLike) -> np.ndarray:
     """Vector in MuJoCo's body frame to {b}; inverse of :func:`body_to_mujoco`."""
     return body_to_mujoco(v)
 
@@ -64,6 +65,6 @@ def heading_to_mujoco_quat(psi: float) -> np.ndarray:
     return np.array([np.cos(half), 0.0, 0.0, np.sin(half)])
 
 
-def wrap_angle(a):
+def wrap_angle(a: ArrayLike):
     """Angle(s) [rad] wrapped to [-pi, pi) (headings, bearings, heading errors)."""
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi

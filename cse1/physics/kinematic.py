@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.checks import Params
@@ -176,7 +177,7 @@ class KinematicVessel:
         self.reset(eta0, u0)
 
     # ---------------------------------------------------------------- state
-    def reset(self, eta: Any = (0.0, 0.0, 0.0), u: float = 0.0) -> None:
+    def reset(self, eta: ArrayLike = (0.0, 0.0, 0.0), u: float = 0.0) -> None:
         """Set the pose ``eta`` = (x, y, psi) [m, m, rad] and surge speed ``u`` >= 0 [m/s]; t = 0, r = 0."""
         x, y, psi = _pose(eta, "eta")
         self._u = checks.non_negative(u, "u", "m/s")

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
 from cse1 import checks
@@ -310,7 +311,8 @@ class TurningFigures:
         }
 
 
-def turning_figures(t, eta, nu, t_execute: float, direction: int | None = None) -> TurningFigures:
+def turning_figures(t: ArrayLike, eta: ArrayLike, nu: ArrayLike, t_execute: float,
+                    direction: int | None = None) -> TurningFigures:
     """Measure the turning-circle figures of a track (pure function, any source of data).
 
     Parameters
@@ -472,7 +474,8 @@ class ZigZagFigures:
         }
 
 
-def zigzag_figures(t, psi, psi_switch: float, t_execute: float, direction: int = 1) -> ZigZagFigures:
+def zigzag_figures(t: ArrayLike, psi: ArrayLike, psi_switch: float, t_execute: float,
+                   direction: int = 1) -> ZigZagFigures:
     """Measure the zig-zag figures of a heading time series (pure function).
 
     The reversals are found from the heading alone, by the zig-zag law: the first when the
@@ -650,7 +653,7 @@ def turning_circle(
     turn_command: float = 0.3,
     T: float = 300.0,
     *,
-    eta0=(0.0, 0.0, 0.0),
+    eta0: ArrayLike = (0.0, 0.0, 0.0),
     approach_time: float = 10.0,
     progress: bool = False,
 ) -> TurningCircleResult:
@@ -788,7 +791,7 @@ def zigzag(
     speed_command: float = 0.15,
     T: float = 300.0,
     *,
-    eta0=(0.0, 0.0, 0.0),
+    eta0: ArrayLike = (0.0, 0.0, 0.0),
     approach_time: float = 10.0,
     progress: bool = False,
 ) -> ZigZagResult:

@@ -17,9 +17,10 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Callable, Literal, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 
 from cse1.errors import NonFiniteError, ParameterError, ShapeError, SimulationDivergedError
@@ -132,7 +133,8 @@ def current_terms(t: float, psi: float, r: float, current: Current) -> tuple[np.
 
 
 def acceleration_in_current(
-    t: float, eta, nu, tau, p: VesselParams, current: Current, form: str = "fossen"
+    t: float, eta: ArrayLike, nu: ArrayLike, tau: ArrayLike, p: VesselParams, current: Current,
+    form: Literal["fossen", "thesis"] = "fossen"
 ) -> np.ndarray:
     """Body acceleration nu_dot [m/s^2, m/s^2, rad/s^2] of CSEI in ``current``.
 
@@ -157,7 +159,8 @@ def acceleration_in_current(
 
 
 def rhs(
-    t: float, x: np.ndarray, tau: np.ndarray, p: VesselParams, current: Current | None = None, form: str = "fossen"
+    t: float, x: np.ndarray, tau: np.ndarray, p: VesselParams, current: Current | None = None,
+    form: Literal["fossen", "thesis"] = "fossen"
 ) -> np.ndarray:
     """State derivative of (3.1.5) for x = [eta, nu] (6,) and body force tau (3,).
 
@@ -173,15 +176,15 @@ def rhs(
 
 def simulate(
     T: float,
-    eta0=(0.0, 0.0, 0.0),
-    nu0=(0.0, 0.0, 0.0),
-    tau: PiecewiseConstant | Callable[[float], object] | Sequence[float] = (0.0, 0.0, 0.0),
+    eta0: ArrayLike = (0.0, 0.0, 0.0),
+    nu0: ArrayLike = (0.0, 0.0, 0.0),
+    tau: PiecewiseConstant | Callable[[float], object] | ArrayLike = (0.0, 0.0, 0.0),
     params: VesselParams | None = None,
     dt_out: float = 0.01,
     rtol: float = 1e-11,
     atol: float = 1e-13,
     current: Current | None = None,
-    form: str = "fossen",
+    form: Literal["fossen", "thesis"] = "fossen",
 ) -> ReferenceResult:
     """Integrate (3.1.5) from (eta0, nu0) for ``T`` seconds.
 

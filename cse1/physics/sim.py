@@ -21,6 +21,7 @@ from typing import Callable
 
 import mujoco
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1.errors import (
     ModelError,
@@ -561,7 +562,7 @@ class Simulator:
         """The poses last given to :meth:`set_target_ships`, (n, 3) [m, m, rad] (a copy)."""
         return self._ts_poses.copy()
 
-    def set_target_ships(self, poses) -> None:
+    def set_target_ships(self, poses: ArrayLike) -> None:
         """Place the target ships: ``poses`` (n, 3) of (x North, y East, psi) [m, m, rad] in {n}.
 
         Row k goes to body ``ts{k}``; n may be less than :attr:`target_ship_count` (the other
@@ -582,7 +583,7 @@ class Simulator:
         """B_e of the model as MuJoCo sees it, shape (3, 5): tau = B_e u in {b}."""
         return self._b_e.copy()
 
-    def reset(self, eta=(0.0, 0.0, 0.0), nu=(0.0, 0.0, 0.0)) -> None:
+    def reset(self, eta: ArrayLike = (0.0, 0.0, 0.0), nu: ArrayLike = (0.0, 0.0, 0.0)) -> None:
         """Set the state: pose ``eta`` = (x_N, y_E, psi) in {n} and body velocity ``nu``; t = 0."""
         self._check_open()
         eta = as_vector3(eta, "eta")
@@ -603,7 +604,7 @@ class Simulator:
         self._warnings0 = int(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
 
     # ---------------------------------------------------------------- stepping
-    def step(self, tau=None, u=None, n: int = 1) -> None:
+    def step(self, tau: ArrayLike | None = None, u: ArrayLike | None = None, n: int = 1) -> None:
         """Advance ``n`` steps of ``dt`` with body force ``tau`` and thruster commands ``u``.
 
         Parameters
@@ -641,7 +642,7 @@ class Simulator:
                     step(m, d)
         self._check_state()
 
-    def acceleration(self, tau=None, u=None) -> np.ndarray:
+    def acceleration(self, tau: ArrayLike | None = None, u: ArrayLike | None = None) -> np.ndarray:
         """Body acceleration nu_dot [m/s^2, m/s^2, rad/s^2] that MuJoCo computes now.
 
         Runs MuJoCo's forward dynamics (``mj_forward``, hydrodynamics included) at the current

@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1.errors import ParameterError, ShapeError
 from cse1.physics.vessel import as_floats
@@ -101,7 +102,7 @@ def extended_thrust_matrix(layout: ThrusterLayout = ThrusterLayout()) -> np.ndar
     )
 
 
-def saturate(u, limits: ThrusterLimits = ThrusterLimits()) -> np.ndarray:
+def saturate(u: ArrayLike, limits: ThrusterLimits = ThrusterLimits()) -> np.ndarray:
     """Limit u_e to what the thrusters can give: each VSP to a disc, the BT to an interval.
 
     A VSP command outside its disc keeps its direction and is scaled onto the disc.
@@ -128,7 +129,7 @@ def saturate(u, limits: ThrusterLimits = ThrusterLimits()) -> np.ndarray:
     return np.array(out)
 
 
-def vsp_polar(u) -> np.ndarray:
+def vsp_polar(u: ArrayLike) -> np.ndarray:
     """Magnitudes and angles of the VSPs from u_e (C.4): [u_1, alpha_1, u_2, alpha_2].
 
     alpha = atan2(u_y, u_x) in rad, 0 = thrust forward, pi/2 = thrust to starboard.

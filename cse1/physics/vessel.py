@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1.checks import Params
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
@@ -164,7 +165,7 @@ class VesselParams(Params):
         return cls(**values)
 
 
-def as_floats(value, n: int, name: str) -> list[float]:
+def as_floats(value: ArrayLike, n: int, name: str) -> list[float]:
     """Return ``value`` as a list of ``n`` finite floats, or raise naming ``name``.
 
     Fast for tuples, lists and 1-D arrays (used in the simulator's step path).
@@ -184,7 +185,7 @@ def as_floats(value, n: int, name: str) -> list[float]:
     return vals
 
 
-def as_vector3(value, name: str) -> np.ndarray:
+def as_vector3(value: ArrayLike, name: str) -> np.ndarray:
     """Return ``value`` as a finite float array of shape (3,), or raise naming ``name``."""
     return np.array(as_floats(value, 3, name))
 
@@ -227,7 +228,7 @@ def mass_matrix(p: VesselParams) -> np.ndarray:
     return rigid_body_mass_matrix(p) + added_mass_matrix(p)
 
 
-def coriolis_rigid_body(nu, p: VesselParams) -> np.ndarray:
+def coriolis_rigid_body(nu: ArrayLike, p: VesselParams) -> np.ndarray:
     """C_RB(nu), the rigid-body part of (A.2)."""
     u, v, r = nu
     a = p.m * (p.x_g * r + v)
@@ -235,7 +236,7 @@ def coriolis_rigid_body(nu, p: VesselParams) -> np.ndarray:
     return np.array([[0.0, 0.0, -a], [0.0, 0.0, b], [a, -b, 0.0]])
 
 
-def coriolis_added_mass(nu, p: VesselParams) -> np.ndarray:
+def coriolis_added_mass(nu: ArrayLike, p: VesselParams) -> np.ndarray:
     """C_A(nu), the added-mass part of (A.2)."""
     u, v, r = nu
     a = p.Y_rdot * r + p.Y_vdot * v
@@ -243,12 +244,12 @@ def coriolis_added_mass(nu, p: VesselParams) -> np.ndarray:
     return np.array([[0.0, 0.0, a], [0.0, 0.0, b], [-a, -b, 0.0]])
 
 
-def coriolis_matrix(nu, p: VesselParams) -> np.ndarray:
+def coriolis_matrix(nu: ArrayLike, p: VesselParams) -> np.ndarray:
     """C(nu) = C_RB(nu) + C_A(nu) of (A.2); skew-symmetric."""
     return coriolis_rigid_body(nu, p) + coriolis_added_mass(nu, p)
 
 
-def damping_matrix(nu, p: VesselParams) -> np.ndarray:
+def damping_matrix(nu: ArrayLike, p: VesselParams) -> np.ndarray:
     """D(nu) = D + D_n(nu) of (A.3) with the entries (A.4a)–(A.4e).
 
     (A.4a) is used with ``|u|`` on the X_|u|u term (an erratum of the printed thesis).
@@ -263,19 +264,19 @@ def damping_matrix(nu, p: VesselParams) -> np.ndarray:
     return np.array([[d11, 0.0, 0.0], [0.0, d22, d23], [0.0, d32, d33]])
 
 
-def damping_power(nu, p: VesselParams) -> float:
+def damping_power(nu: ArrayLike, p: VesselParams) -> float:
     """Power dissipated by damping, nuᵀ D(nu) nu [W] (may be negative, see ``docs/parameters.md``)."""
     nu = np.asarray(nu, dtype=float)
     return float(nu @ damping_matrix(nu, p) @ nu)
 
 
-def kinetic_energy(nu, p: VesselParams) -> float:
+def kinetic_energy(nu: ArrayLike, p: VesselParams) -> float:
     """Kinetic energy including added mass, ½ nuᵀ M nu [J]."""
     nu = np.asarray(nu, dtype=float)
     return float(0.5 * nu @ mass_matrix(p) @ nu)
 
 
-def acceleration(nu, tau, p: VesselParams) -> np.ndarray:
+def acceleration(nu: ArrayLike, tau: ArrayLike, p: VesselParams) -> np.ndarray:
     """Body acceleration nu_dot from (3.1.5b): M nu_dot + C(nu) nu + D(nu) nu = tau.
 
     Parameters
@@ -297,6 +298,6 @@ def acceleration(nu, tau, p: VesselParams) -> np.ndarray:
     return np.linalg.solve(mass_matrix(p), rhs)
 
 
-def eta_dot(eta, nu) -> np.ndarray:
+def eta_dot(eta: ArrayLike, nu: ArrayLike) -> np.ndarray:
     """Kinematics (3.1.5a)/(2.1.1): eta_dot = R(psi) nu, in m/s, m/s, rad/s."""
     return rotation(float(eta[2])) @ np.asarray(nu, dtype=float)

@@ -22,6 +22,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.checks import Params
@@ -243,7 +244,8 @@ class Track:
 # ----------------------------------------------------------------------------------------------
 
 
-def cpa_tcpa(p_os, v_os, p_ts, v_ts) -> tuple[np.ndarray, np.ndarray]:
+def cpa_tcpa(p_os: ArrayLike, v_os: ArrayLike, p_ts: ArrayLike,
+             v_ts: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Distance at and time to the closest point of approach, both ships on straight lines.
 
     Parameters

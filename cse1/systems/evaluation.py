@@ -13,6 +13,7 @@ import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.errors import ParameterError
@@ -58,7 +59,8 @@ def _binn_activity(occupancy: np.ndarray, cell, goal) -> np.ndarray | None:
 
 
 def evaluation_kpis(
-    activity=None, params: HybridAStarParams | None = None, *, repeats: int = 5, **overrides: Any
+    activity: ArrayLike | None = None, params: HybridAStarParams | None = None, *, repeats: int = 5,
+    **overrides: Any
 ) -> dict[tuple[str, str], PlanResult | None]:
     """KPIs of the four strategies on the reconstructed evaluation map, like Table 6.4.2.
 
@@ -148,7 +150,8 @@ CUT_RGBA = (0.90, 0.05, 0.05, 1.0)
 
 
 def plot_search_tree(
-    ax: Axes, result: PlanResult, occupancy, cell, *, title: str | None = None, legend: bool = True
+    ax: Axes, result: PlanResult, occupancy: ArrayLike, cell: ArrayLike, *, title: str | None = None,
+    legend: bool = True
 ) -> list:
     """Draw a search tree and its path on a North-up chart, like Figs. 6.4.2/6.4.3.
 

@@ -17,9 +17,12 @@ from __future__ import annotations
 
 import math
 import time as _time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.checks import Params
@@ -57,7 +60,7 @@ THESIS_TABLE_6_5_2 = {
 BLOCKS = ("observer", "planner", "generator", "controller", "allocation", "physics")
 
 
-def deviation_kpis(p, p_d, following) -> tuple[float, float]:
+def deviation_kpis(p: ArrayLike, p_d: ArrayLike, following: ArrayLike) -> tuple[float, float]:
     """The deviation KPIs (6.5.2): mean and max of |p_d,k - p_k| [m] over the samples k where a
     path is followed (``following`` True and p_d finite).
 
@@ -416,7 +419,7 @@ class GNCLog:
         return plot_scenario_snapshots(self.t, self.eta, self.overlays_at, times)
 
 
-def heading_leg(p0, psi0: float, psi1: float, radius: float, length: float | None = None, *,
+def heading_leg(p0: ArrayLike, psi0: float, psi1: float, radius: float, length: float | None = None, *,
                 min_chord: float = 1.0) -> np.ndarray:
     """WPs [m] of the path that steers a heading: from ``p0`` (heading ``psi0``) along a circle to
     the heading ``psi1`` [rad], then straight for ``length`` (default :data:`HEADING_LEG`).
@@ -716,9 +719,15 @@ def _hold_speed(s, t):
     return 0.0, 0.0, 0.0
 
 
-def compare_generators(scenario, generators=("pragmatic", "optimal"), *, params: GNCParams | None = None,
-                       seed: int | None = None, T_max: float | None = None,
-                       progress: bool = False) -> dict[str, GNCLog]:
+def compare_generators(
+    scenario,
+    generators: Sequence[Literal["pragmatic", "optimal", "slsqp"]] = ("pragmatic", "optimal"),
+    *,
+    params: GNCParams | None = None,
+    seed: int | None = None,
+    T_max: float | None = None,
+    progress: bool = False,
+) -> dict[str, GNCLog]:
     """Run ``scenario`` once per generator (same seed, same noise and disturbances): {name: GNCLog}.
 
     The KPIs of the logs side by side are Table 6.5.2 (:func:`cse1.systems.report.kpi_table`).

@@ -23,6 +23,7 @@ from bisect import bisect_right
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.checks import Params, as_points
@@ -237,12 +238,12 @@ def speed_function(path: BezierPath, P: PathFollowParams):
 
 
 def follow_path(
-    waypoints,
+    waypoints: ArrayLike,
     psi0: float | None = None,
     *,
     params: PathFollowParams | None = None,
-    occupancy=None,
-    cell=None,
+    occupancy: ArrayLike | None = None,
+    cell: ArrayLike | None = None,
     sim=None,
     T_max: float | None = None,
     progress: bool = False,

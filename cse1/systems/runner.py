@@ -17,6 +17,7 @@ import math
 import sys
 import time as _time
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
@@ -382,7 +383,7 @@ def _obstacle_clearance(points: np.ndarray, rects: np.ndarray) -> float:
 
 def run(
     scenario,
-    vessel: str = "mujoco",
+    vessel: Literal["mujoco", "kinematic"] = "mujoco",
     seed: int | None = None,
     *,
     planner: PlannerParams | None = None,

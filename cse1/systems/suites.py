@@ -12,6 +12,7 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -297,7 +298,10 @@ def _meeting_point() -> tuple[float, float]:
     return _C_START[0] + d * c, _C_START[1] + d * s
 
 
-def congested(name: str) -> Scenario:
+def congested(
+    name: Literal["congested_head_on_give_way", "congested_head_on_stand_on", "congested_both_sides",
+                  "congested_overtaken_head_on", "congested_four_ships"],
+) -> Scenario:
     """The congested case ``name`` (a key of :data:`CONGESTED`).
 
     Thesis workspace (42 x 42 m, 3 m cells, empty); the OS starts at (1.5, 40.5) m heading -pi/4
@@ -345,7 +349,7 @@ SUITES: dict[str, tuple[str, ...]] = {
 }  # fmt: skip
 
 
-def suite(name: str) -> tuple[Scenario, ...]:
+def suite(name: Literal["thesis", "imazu", "congested"]) -> tuple[Scenario, ...]:
     """The scenarios of suite ``name`` ("thesis", "imazu" or "congested"), loaded from the files.
 
     Raises

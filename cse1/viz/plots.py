@@ -20,10 +20,11 @@ from __future__ import annotations
 import math
 import os
 import sys
-from typing import TYPE_CHECKING, Callable, Iterable, Sequence
+from typing import TYPE_CHECKING, Callable, Iterable, Literal, Sequence
 
 import matplotlib
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1.errors import NonFiniteError, ParameterError, ShapeError
 from cse1.guidance.overlays import Overlays, TargetShip
@@ -83,7 +84,7 @@ HULL_LENGTH = LENGTH  # Table 6.2.1a (cse1.physics.vessel)
 HULL_BEAM = BEAM  # Table 6.2.1a (cse1.physics.vessel)
 
 
-def hull_polygon(pose, length: float = HULL_LENGTH, beam: float = HULL_BEAM) -> np.ndarray:
+def hull_polygon(pose: ArrayLike, length: float = HULL_LENGTH, beam: float = HULL_BEAM) -> np.ndarray:
     """Corners of a simple hull outline at a pose, in {n}.
 
     Parameters
@@ -141,7 +142,7 @@ def _chart_axes(ax: "Axes") -> None:
     ax.grid(True, alpha=0.3)
 
 
-def plot_boat(ax: "Axes", pose, **kw) -> None:
+def plot_boat(ax: "Axes", pose: ArrayLike, **kw) -> None:
     """Draw the hull outline at ``pose`` = [x_N, y_E, psi] (North up, East right)."""
     poly = hull_polygon(pose)
     style = {"facecolor": "none", "edgecolor": kw.pop("color", "k"), "linewidth": 1.0}
@@ -151,10 +152,10 @@ def plot_boat(ax: "Axes", pose, **kw) -> None:
 
 def plot_track(
     ax: "Axes",
-    eta,
+    eta: ArrayLike,
     label: str | None = None,
     *,
-    t=None,
+    t: ArrayLike | None = None,
     outline_times: Sequence[float] | None = None,
     outline_every: int | None = None,
     **kw,
@@ -482,7 +483,12 @@ _LEGEND_LOCATIONS = frozenset(
 
 
 def plot_overlays(
-    ax: "Axes", overlays: Overlays, own_pose=None, *, legend: bool | str = True
+    ax: "Axes",
+    overlays: Overlays,
+    own_pose: ArrayLike | None = None,
+    *,
+    legend: bool | Literal["best", "upper right", "upper left", "lower left", "lower right", "right",
+                           "center left", "center right", "lower center", "upper center", "center"] = True,
 ) -> list[Artist]:
     """Draw a guidance snapshot on a North-up chart.
 
@@ -677,7 +683,7 @@ def _check_times(times, n: int | None = None, name: str = "times") -> np.ndarray
     return t
 
 
-def interpolate_poses(times, eta, t_query) -> np.ndarray:
+def interpolate_poses(times: ArrayLike, eta: ArrayLike, t_query: ArrayLike) -> np.ndarray:
     """Poses at arbitrary times, heading interpolated on the circle.
 
     Parameters
@@ -737,8 +743,8 @@ def _format_time(t: float) -> str:
 
 
 def plot_scenario_snapshots(
-    times,
-    eta,
+    times: ArrayLike,
+    eta: ArrayLike,
     overlays_at: Callable[[float], Overlays],
     snapshot_times: Sequence[float],
     *,
@@ -865,7 +871,11 @@ _SERIES = {
 }
 
 
-def plot_time_series(result: "SimResult", *, what: str | Sequence[str] = ("eta", "nu", "tau")) -> "Figure":
+def plot_time_series(
+    result: "SimResult",
+    *,
+    what: Literal["eta", "nu", "tau"] | Sequence[Literal["eta", "nu", "tau"]] = ("eta", "nu", "tau"),
+) -> "Figure":
     """Stacked plots of a run against time, like Figs. 6.5.1–6.5.2 of the thesis.
 
     Parameters

@@ -24,16 +24,20 @@ import sys
 import weakref
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterable, Iterator
+from typing import TYPE_CHECKING, Callable, Iterable, Iterator, Literal
 
 import mujoco  # after cse1.viz._gl (imported by the line above through the package)
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cse1.checks import as_points
 from cse1.errors import ParameterError, ShapeError, SystemDependencyError
 from cse1.guidance.overlays import Overlays, TargetShip
 from cse1.physics.frames import ned_to_mujoco
 from cse1.viz import _gl, style
+
+if TYPE_CHECKING:
+    from cse1.physics.sim import Simulator
 
 __all__ = [
     "ChartView",
@@ -87,7 +91,8 @@ class ChartView:
             raise ParameterError(f"ChartView height must be a positive number of metres, got {self.height!r}")
 
     @classmethod
-    def fit(cls, points, margin: float = 0.08, min_height: float = 6.0, aspect: float = 4 / 3) -> "ChartView":
+    def fit(cls, points: ArrayLike, margin: float = 0.08, min_height: float = 6.0,
+            aspect: float = 4 / 3) -> "ChartView":
         """The smallest view holding ``points`` (n, 2) [m] with a relative ``margin``.
 
         ``aspect`` = image width / height (the East extent is ``aspect`` times the North one).
@@ -98,7 +103,7 @@ class ChartView:
         h = max(north, east / aspect, min_height) * (1 + 2 * margin)
         return cls(center=(float((lo[0] + hi[0]) / 2), float((lo[1] + hi[1]) / 2)), height=float(h))
 
-    def pixel(self, points, width: int, height: int) -> np.ndarray:
+    def pixel(self, points: ArrayLike, width: int, height: int) -> np.ndarray:
         """Pixel (row, column) of NE points in a ``width`` x ``height`` image, (n, 2) floats.
 
         Row 0 is the top (North), column 0 the left (West).
@@ -248,7 +253,7 @@ class Renderer:
         """Number of target-ship bodies (``ts0`` ..) of the model."""
         return len(self._ts_bodies)
 
-    def set_target_ships(self, ships) -> None:
+    def set_target_ships(self, ships: ArrayLike | Iterable[TargetShip]) -> None:
         """Place the target-ship bodies for the next render (no physics).
 
         ``ships``: (n, 3) NE poses (x North, y East, psi) [m, m, rad], or a sequence of
@@ -289,7 +294,7 @@ class Renderer:
         return np.asarray(poses, dtype=float).reshape(-1, 3)[: len(self._ts_bodies)]
 
     # ---------------------------------------------------------------- state
-    def set_pose(self, eta) -> None:
+    def set_pose(self, eta: ArrayLike) -> None:
         """Put the boat at eta = (x_N, y_E, psi) for the next render (no physics)."""
         eta = np.asarray(eta, dtype=float)
         if eta.shape != (3,) or not np.all(np.isfinite(eta)):
@@ -303,8 +308,8 @@ class Renderer:
     # ---------------------------------------------------------------- drawing
     def render(
         self,
-        source=None,
-        view: "str | ChartView" = "chart",
+        source: Simulator | ArrayLike | None = None,
+        view: Literal["chart", "chase", "top"] | ChartView = "chart",
         overlays: Overlays | None = None,
         *,
         annotate: bool = True,
@@ -751,12 +756,12 @@ def render_frames(
     *,
     fps: float = 30.0,
     speed: float = 1.0,
-    view: "str | ChartView" = "chart",
+    view: Literal["chart", "chase", "top"] | ChartView = "chart",
     overlays_at: "Callable[[float, np.ndarray], Overlays | None] | Overlays | None" = None,
     width: int = 640,
     height: int = 480,
     model: "mujoco.MjModel | None" = None,
-    inset: str | None = None,
+    inset: Literal["chase", "top"] | None = None,
     progress: str | None = None,
 ) -> Iterator[np.ndarray]:
     """Frames of a logged run, one per 1/fps of video time (``speed`` simulated s per video s).
