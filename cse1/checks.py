@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 
 from cse1.errors import NonFiniteError, NonFiniteParameterError, ParameterError, ShapeError
 
-__all__ = ["Params", "real", "positive", "non_negative", "integer", "matrix3", "vector", "cell_size", "occupancy_grid",
+__all__ = ["Params", "real", "positive", "non_negative", "integer", "matrix3", "vector", "array", "cell_size", "occupancy_grid",
            "as_points", "json_safe"]
 
 
@@ -68,6 +68,21 @@ def integer(value: Any, name: str, minimum: int) -> int:
     if int(value) < minimum:
         raise ParameterError(f"{name} must be at least {minimum}, got {value!r}")
     return int(value)
+
+
+def array(value: Any, shape: tuple[int, ...], name: str) -> np.ndarray:
+    """``value`` as a finite float array of exactly ``shape`` (``np.asarray``: no copy of a float
+    array); a non-finite entry raises :class:`~cse1.errors.NonFiniteParameterError`."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        what = f"{shape[0]} numbers" if len(shape) == 1 else f"an array of shape {shape}"
+        raise ShapeError(f"{name} must be {what}, got {value!r}") from None
+    if a.shape != shape:
+        raise ShapeError(f"{name} must have shape {shape}, got shape {a.shape}: {value!r}")
+    if not np.all(np.isfinite(a)):
+        raise NonFiniteParameterError(f"{name} must be finite, got {value!r}")
+    return a
 
 
 def cell_size(cell: ArrayLike) -> tuple[float, float]:

@@ -85,3 +85,16 @@ def test_as_points():
         checks.as_points(np.zeros((0, 2)), "wp")
     with pytest.raises(ShapeError, match=r"wp must be \(n, 2\)"):
         checks.as_points([[1, 2, 3]], "wp")
+
+
+def test_array():
+    a = checks.array([1, 2, 3], (3,), "eta")
+    assert a.dtype == float and a.tolist() == [1.0, 2.0, 3.0]
+    with pytest.raises(ShapeError, match=r"eta must have shape \(3,\), got shape \(2,\)"):
+        checks.array([1, 2], (3,), "eta")
+    with pytest.raises(ShapeError, match="eta must be 3 numbers"):
+        checks.array("abc", (3,), "eta")
+    with pytest.raises(NonFiniteError, match="eta must be finite"):
+        checks.array([1, np.inf, 0], (3,), "eta")
+    with pytest.raises(ParameterError):  # also a ParameterError (NonFiniteParameterError)
+        checks.array([np.nan, 0, 0], (3,), "eta")

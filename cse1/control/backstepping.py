@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.checks import Params
-from cse1.errors import ParameterError, ShapeError
+from cse1.errors import ParameterError
 from cse1.physics.design_model import DesignModel
 
 __all__ = [
@@ -32,18 +32,6 @@ __all__ = [
     "ManeuveringController",
     "backstepping_law",
 ]
-
-
-def _vec3(value, name: str) -> np.ndarray:
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ShapeError(f"{name} must be 3 numbers, got {value!r}") from None
-    if a.shape != (3,):
-        raise ShapeError(f"{name} must have shape (3,), got {a.shape}: {value!r}")
-    if not np.all(np.isfinite(a)):
-        raise ParameterError(f"{name} must be finite, got {value!r}")
-    return a
 
 
 _mat3 = checks.matrix3
@@ -141,12 +129,12 @@ def backstepping_law(
     BacksteppingOutput
         tau (B.7), s_dot (5.3.3), and the intermediate signals.
     """
-    eta = _vec3(eta, "eta")
-    nu = _vec3(nu, "nu")
-    eta_d = _vec3(eta_d, "eta_d")
-    eta_d_s = _vec3(eta_d_s, "eta_d_s")
-    eta_d_s2 = _vec3(eta_d_s2, "eta_d_s2")
-    b_hat = _vec3(b_hat, "b_hat")
+    eta = checks.array(eta, (3,), "eta")
+    nu = checks.array(nu, (3,), "nu")
+    eta_d = checks.array(eta_d, (3,), "eta_d")
+    eta_d_s = checks.array(eta_d_s, (3,), "eta_d_s")
+    eta_d_s2 = checks.array(eta_d_s2, (3,), "eta_d_s2")
+    b_hat = checks.array(b_hat, (3,), "b_hat")
     v_d = checks.real(v_d, "v_d", "1/s")
     v_d_s = checks.real(v_d_s, "v_d_s", "1/s")
     v_d_t = checks.real(v_d_t, "v_d_t", "1/s^2")

@@ -61,14 +61,6 @@ def _real(value: Any, name: str, unit: str = "-", *, positive: bool = True, zero
     return v
 
 
-def _cell(cell: Any) -> tuple[float, float]:
-    try:
-        dX, dY = cell
-    except (TypeError, ValueError):
-        raise ShapeError(f"cell must be a pair (dX, dY) [m], got {cell!r}") from None
-    return _real(dX, "cell dX", "m"), _real(dY, "cell dY", "m")
-
-
 def _shape(shape: Any) -> tuple[int, int]:
     try:
         nx, ny = shape
@@ -164,7 +156,7 @@ class BINNParams(Params):
 
     def radius(self, cell: tuple[float, float]) -> float:
         """r0 for a grid of cell size ``cell`` = (dX, dY) [m]: ``r0`` or 2 max(dX, dY) (Table 4.2.1)."""
-        dX, dY = _cell(cell)
+        dX, dY = checks.cell_size(cell)
         return float(self.r0) if self.r0 is not None else 2.0 * max(dX, dY)
 
 
@@ -458,7 +450,7 @@ class BINN:
     def __init__(self, shape: tuple[int, int], cell: tuple[float, float] = (3.0, 3.0),
                  params: BINNParams | None = None):
         self.shape = _shape(shape)
-        self.cell = _cell(cell)
+        self.cell = checks.cell_size(cell)
         if params is None:
             params = BINNParams()
         if not isinstance(params, BINNParams):

@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike
 
 from cse1 import checks
 from cse1.checks import Params
-from cse1.errors import NonFiniteError, ParameterError, ShapeError
+from cse1.errors import NonFiniteError, ParameterError
 from cse1.physics.frames import wrap_angle
 from cse1.physics.vessel import LENGTH
 
@@ -164,18 +164,6 @@ class ColregsParams(Params):
             object.__setattr__(self, name, v)
 
 
-def _vector(name: str, value, n: int) -> np.ndarray:
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ShapeError(f"{name} must be {n} numbers, got {value!r}") from None
-    if a.shape != (n,):
-        raise ShapeError(f"{name} must have shape ({n},), got shape {a.shape}: {value!r}")
-    if not np.all(np.isfinite(a)):
-        raise NonFiniteError(f"{name} must be finite, got {value!r}")
-    return a
-
-
 @dataclass(frozen=True)
 class Geometry:
     """Relative geometry of a TS seen from the OS (all angles wrapped to [-pi, pi)).
@@ -226,10 +214,10 @@ def geometry(os_pose: ArrayLike, os_velocity: ArrayLike, ts_pose: ArrayLike,
     ParameterError
         If the two positions coincide (the bearings are undefined).
     """
-    p1 = _vector("os_pose", os_pose, 3)
-    v1 = _vector("os_velocity", os_velocity, 2)
-    p2 = _vector("ts_pose", ts_pose, 3)
-    v2 = _vector("ts_velocity", ts_velocity, 2)
+    p1 = checks.array(os_pose, (3,), "os_pose")
+    v1 = checks.array(os_velocity, (2,), "os_velocity")
+    p2 = checks.array(ts_pose, (3,), "ts_pose")
+    v2 = checks.array(ts_velocity, (2,), "ts_velocity")
     dp = p2[:2] - p1[:2]
     dv = v2 - v1
     rng = float(math.hypot(dp[0], dp[1]))
@@ -493,7 +481,7 @@ class EncounterTracker:
         leaves the side to the overtaking vessel; an OS put on the other side (by a give-way
         action for another TS) would otherwise face a closed side that widens as it goes.
         The onset, and so the past-and-clear test, is kept. Returns the rule now held."""
-        p1, p2 = _vector("os_pose", os_pose, 3), _vector("ts_pose", ts_pose, 3)
+        p1, p2 = checks.array(os_pose, (3,), "os_pose"), checks.array(ts_pose, (3,), "ts_pose")
         band = checks.non_negative(band, "band", "m")
         if self.state not in (Encounter.OVERTAKING_PORT, Encounter.OVERTAKING_STARBOARD):
             return self.state
@@ -763,8 +751,8 @@ def avoidance_region(
         raise ParameterError(f"rule must be an Encounter, got {rule!r}")
     if not isinstance(params, RegionParams):
         raise ParameterError(f"params must be a RegionParams, got {params!r}")
-    p1 = _vector("os_pose", os_pose, 3)
-    p2 = _vector("ts_pose", ts_pose, 3)
+    p1 = checks.array(os_pose, (3,), "os_pose")
+    p2 = checks.array(ts_pose, (3,), "ts_pose")
     U = checks.positive(os_speed, "os_speed", "m/s")
     Uts = checks.non_negative(ts_speed, "ts_speed", "m/s")
     r_ts = checks.positive(ts_radius, "ts_radius", "m")

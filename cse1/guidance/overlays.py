@@ -33,9 +33,6 @@ def _point(value, name: str) -> tuple[float, float]:
     return float(arr[0, 0]), float(arr[0, 1])
 
 
-def _positive(value, name: str, unit: str = "m") -> float:
-    return checks.positive(value, name, unit)
-
 
 @dataclass(frozen=True)
 class TargetShip:
@@ -64,7 +61,7 @@ class TargetShip:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v):
                 raise ParameterError(f"TargetShip.{name} must be a finite number, got {v!r}")
-        _positive(self.radius, "TargetShip.radius")
+        checks.positive(self.radius, "TargetShip.radius", "m")
 
 
 @dataclass(frozen=True, eq=False)
@@ -109,7 +106,7 @@ class Overlays:
     avoidance_regions: tuple[np.ndarray, ...] = field(default=())
 
     def __post_init__(self) -> None:
-        dx, dy = (_positive(c, f"cell[{k}]") for k, c in enumerate(_pair(self.cell, "cell")))
+        dx, dy = (checks.positive(c, f"cell[{k}]", "m") for k, c in enumerate(_pair(self.cell, "cell")))
         object.__setattr__(self, "cell", (dx, dy))
         if self.obstacles is not None:
             obs = np.asarray(self.obstacles)
@@ -139,7 +136,7 @@ class Overlays:
                   for k, tr in enumerate(self.target_ship_tracks)),
         )
         if self.detection_radius is not None:
-            object.__setattr__(self, "detection_radius", _positive(self.detection_radius, "detection_radius"))
+            object.__setattr__(self, "detection_radius", checks.positive(self.detection_radius, "detection_radius", "m"))
         regions = []
         for k, poly in enumerate(self.avoidance_regions):
             p = as_points(poly, f"avoidance_regions[{k}]")

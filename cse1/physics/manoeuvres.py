@@ -53,20 +53,8 @@ _CHUNK = 5.0
 # --------------------------------------------------------------------------------------------
 
 
-def _real(name: str, value, unit: str) -> float:
-    return checks.real(value, name, unit)
-
-
-def _positive(name: str, value, unit: str) -> float:
-    return checks.positive(value, name, unit)
-
-
-def _non_negative(name: str, value, unit: str) -> float:
-    return checks.non_negative(value, name, unit)
-
-
 def _nonzero(name: str, value, unit: str) -> float:
-    v = _real(name, value, unit)
+    v = checks.real(value, name, unit)
     if v == 0:
         raise ParameterError(f"{name} must be non-zero (its sign gives the side of the turn), got {value!r} {unit}")
     return v
@@ -158,8 +146,8 @@ def thruster_command(
     ParameterError
         If the command exceeds the thrust limits (the message gives the largest moment).
     """
-    X = _non_negative("speed_command", speed_command, "N")
-    N = _real("turn_command", turn_command, "N m")
+    X = checks.non_negative(speed_command, "speed_command", "N")
+    N = checks.real(turn_command, "turn_command", "N m")
     B = np.asarray(thrust_matrix, dtype=float)
     if B.shape != (3, 5):
         raise ShapeError(f"thrust_matrix must have shape (3, 5), got {B.shape}")
@@ -195,7 +183,7 @@ def steady_surge_speed(thrust: float, params: VesselParams | None = None) -> flo
     float
         The speed u >= 0 [m/s] at which surge damping balances ``thrust`` (v = r = 0).
     """
-    X = _non_negative("thrust", thrust, "N")
+    X = checks.non_negative(thrust, "thrust", "N")
     p = VesselParams() if params is None else params
     if X == 0.0:
         return 0.0
@@ -340,7 +328,7 @@ def turning_figures(t: ArrayLike, eta: ArrayLike, nu: ArrayLike, t_execute: floa
     nu = np.asarray(nu, dtype=float)
     if eta.shape != (t.size, 3) or nu.shape != (t.size, 3):
         raise ShapeError(f"eta and nu must have shape ({t.size}, 3), got {eta.shape} and {nu.shape}")
-    s0 = _index_at(t, _real("t_execute", t_execute, "s"), "t_execute")
+    s0 = _index_at(t, checks.real(t_execute, "t_execute", "s"), "t_execute")
     pose0 = _at(eta, s0)
     psi0 = float(pose0[2])
     dpsi = eta[:, 2] - psi0
@@ -505,12 +493,12 @@ def zigzag_figures(t: ArrayLike, psi: ArrayLike, psi_switch: float, t_execute: f
     t, psi = _series(t, psi)
     if psi.ndim != 1:
         raise ShapeError(f"psi must be a 1-D array like t, got shape {psi.shape}")
-    ps = _positive("psi_switch", psi_switch, "rad")
+    ps = checks.positive(psi_switch, "psi_switch", "rad")
     if ps >= math.pi / 2:
         raise ParameterError(f"psi_switch must be in (0, pi/2) rad, got {psi_switch!r} rad")
     if direction not in (1, -1):
         raise ParameterError(f"direction must be +1 (starboard) or -1 (port), got {direction!r}")
-    s0 = _index_at(t, _real("t_execute", t_execute, "s"), "t_execute")
+    s0 = _index_at(t, checks.real(t_execute, "t_execute", "s"), "t_execute")
     t_ex = float(_at(t, s0))
     e = direction * (psi - float(_at(psi, s0)))
     k0 = int(math.ceil(s0 - 1e-12))
@@ -693,10 +681,10 @@ def turning_circle(
         Bad inputs, a command beyond the thrust limits, or a turn that did not reach 540 deg
         within ``T``.
     """
-    _positive("speed_command", speed_command, "N")
+    checks.positive(speed_command, "speed_command", "N")
     _nonzero("turn_command", turn_command, "N m")
-    T = _positive("T", T, "s")
-    approach_time = _non_negative("approach_time", approach_time, "s")
+    T = checks.positive(T, "T", "s")
+    approach_time = checks.non_negative(approach_time, "approach_time", "s")
     sim, own = _check_sim(sim)
     try:
         u_turn = thruster_command(speed_command, turn_command, sim.thrust_matrix, sim.limits)
@@ -836,12 +824,12 @@ def zigzag(
         reversal within ``T`` (for example a 'rudder' too weak to check the yaw).
     """
     delta = _nonzero("delta", delta, "N m")
-    ps_deg = _real("psi_switch_deg", psi_switch_deg, "deg")
+    ps_deg = checks.real(psi_switch_deg, "psi_switch_deg", "deg")
     if not 0.0 < ps_deg < 90.0:
         raise ParameterError(f"psi_switch_deg must be in (0, 90) deg, got {psi_switch_deg!r}")
-    _positive("speed_command", speed_command, "N")
-    T = _positive("T", T, "s")
-    approach_time = _non_negative("approach_time", approach_time, "s")
+    checks.positive(speed_command, "speed_command", "N")
+    T = checks.positive(T, "T", "s")
+    approach_time = checks.non_negative(approach_time, "approach_time", "s")
     ps = math.radians(ps_deg)
     side = 1 if delta > 0 else -1
     sim, own = _check_sim(sim)
