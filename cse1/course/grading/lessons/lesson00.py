@@ -38,16 +38,9 @@ def _model():
     return _MODEL[0]
 
 
-def _array(value, shape: tuple, what: str) -> np.ndarray:
-    return answers.array(value, shape, what)
-
-
-def _scalar(value, what: str) -> float:
-    return answers.number(value, what)
-
-
 def _R(ns, psi: float) -> np.ndarray:
-    return _array(ns["rotation_matrix"](psi), (3, 3), f"rotation_matrix({psi:g})")
+    """The student's R(psi): ``rotation_matrix(psi)`` checked to be a finite (3, 3) array."""
+    return answers.array(ns["rotation_matrix"](psi), (3, 3), f"rotation_matrix({psi:g})")
 
 
 def _diagnose_heading(got_bow: np.ndarray, psi: float) -> str:
@@ -145,7 +138,7 @@ def _eta_dot(ns, eta, nu) -> np.ndarray:
     eta = np.array(eta, dtype=float)
     nu = np.array(nu, dtype=float)
     e0, n0 = eta.copy(), nu.copy()
-    out = _array(ns["eta_dot"](eta, nu), (3,), "eta_dot(eta, nu)")
+    out = answers.array(ns["eta_dot"](eta, nu), (3,), "eta_dot(eta, nu)")
     assert np.array_equal(eta, e0) and np.array_equal(nu, n0), "eta_dot must not change its inputs eta and nu"
     return out
 
@@ -210,7 +203,7 @@ def test_body_point_to_ned_matches_mujoco_sites(ns):
     """The thruster sites of Table 6.2.1b land where MuJoCo puts them, for several poses."""
     f = ns["body_point_to_ned"]
     # by hand: heading East at (10, 20), the bow thruster 0.3875 m forward is 0.3875 m further East
-    got = _array(f(np.array(SITES["bt"]), np.array([10.0, 20.0, math.pi / 2])), (2,), "body_point_to_ned(p_b, eta)")
+    got = answers.array(f(np.array(SITES["bt"]), np.array([10.0, 20.0, math.pi / 2])), (2,), "body_point_to_ned(p_b, eta)")
     assert np.allclose(got, [10.0, 20.3875], atol=1e-9), (
         f"heading East at (10, 20), the bow thruster (0.3875 m forward) should be at [10, 20.3875], "
         f"got {np.round(got, 4).tolist()}")
@@ -226,7 +219,7 @@ def test_body_point_to_ned_matches_mujoco_sites(ns):
             want = cse1.physics.frames.mujoco_to_ned(d.site(name).xpos)[:2]
             p = np.array(p_b)
             e = eta.copy()
-            got = _array(f(p, e), (2,), "body_point_to_ned(p_b, eta)")
+            got = answers.array(f(p, e), (2,), "body_point_to_ned(p_b, eta)")
             assert np.array_equal(p, np.array(p_b)) and np.array_equal(e, eta), \
                 "body_point_to_ned must not change its inputs"
             assert np.allclose(got, want, atol=1e-9), (
@@ -246,18 +239,18 @@ def test_froude_number(ns):
     """Fr of CSEI at 0.2 m/s is 0.0607; the ship at 0.2 sqrt(50) m/s has the same; g is used."""
     f = ns["froude_number"]
     # by hand: 0.2 / sqrt(9.81 * 1.105) = 0.2 / 3.29242 = 0.060746
-    got = _scalar(f(0.2, L_CSEI), "froude_number(0.2, 1.105)")
+    got = answers.number(f(0.2, L_CSEI), "froude_number(0.2, 1.105)")
     assert abs(got - 0.0607455338) < 1e-6, (
         f"CSEI (L = 1.105 m) at U = 0.2 m/s: Fr = 0.2 / sqrt(9.81 * 1.105) = 0.06075, got {got:.6g}"
         + (" (the square root is missing?)" if abs(got - 0.2 / (9.81 * L_CSEI)) < 1e-9 else ""))
-    got = _scalar(f(0.2 * math.sqrt(50.0), 50 * L_CSEI), "froude_number(1.414, 55.25)")
+    got = answers.number(f(0.2 * math.sqrt(50.0), 50 * L_CSEI), "froude_number(1.414, 55.25)")
     assert abs(got - 0.0607455338) < 1e-6, (
         f"the 55.25 m tug at U = 0.2 sqrt(50) = 1.414 m/s has the model's Fr = 0.06075, got {got:.6g}")
-    got = _scalar(f(3.0, 2.0, g=1.62), "froude_number(3.0, 2.0, g=1.62)")
+    got = answers.number(f(3.0, 2.0, g=1.62), "froude_number(3.0, 2.0, g=1.62)")
     assert abs(got - 3.0 / math.sqrt(3.24)) < 1e-9, (
         f"with g = 1.62 m/s^2 (the Moon), U = 3 m/s, L = 2 m: Fr = 3 / sqrt(1.62 * 2) = 1.6667, got {got:.6g} "
         "(is g used?)")
-    got = _scalar(f(math.sqrt(9.81 * 4.0), 4.0), "froude_number(sqrt(9.81*4), 4)")
+    got = answers.number(f(math.sqrt(9.81 * 4.0), 4.0), "froude_number(sqrt(9.81*4), 4)")
     assert abs(got - 1.0) < 1e-9, f"U = sqrt(g L) is Fr = 1, got {got:.6g}"
 
 
@@ -267,7 +260,7 @@ def test_model_speed(ns):
     """The 55.25 m tug at 1.414 m/s is CSEI at 0.2 m/s; 4 kn is 0.291 m/s; equal lengths keep the speed."""
     f = ns["model_speed"]
     L_ship = 50 * L_CSEI
-    got = _scalar(f(0.2 * math.sqrt(50.0), L_CSEI, L_ship), "model_speed(1.414, 1.105, 55.25)")
+    got = answers.number(f(0.2 * math.sqrt(50.0), L_CSEI, L_ship), "model_speed(1.414, 1.105, 55.25)")
     hint = ""
     if abs(got - 0.2 * 50.0) < 1e-6:
         hint = " That is 50 times too fast: are L_model and L_ship swapped?"
@@ -276,14 +269,14 @@ def test_model_speed(ns):
     assert abs(got - 0.2) < 1e-9, (
         f"the tug (L_ship = 55.25 m) at U_ship = 0.2 sqrt(50) = 1.414 m/s corresponds to CSEI "
         f"(L_model = 1.105 m) at 0.2 m/s, got {got:.6g} m/s.{hint}")
-    got = _scalar(f(4 * KNOT, L_CSEI, L_ship), "model_speed(4 kn, 1.105, 55.25)")
+    got = answers.number(f(4 * KNOT, L_CSEI, L_ship), "model_speed(4 kn, 1.105, 55.25)")
     assert abs(got - 4 * KNOT / math.sqrt(50.0)) < 1e-9, (
         f"4 kn = 2.0578 m/s at full scale is 2.0578 / sqrt(50) = 0.2910 m/s for CSEI, got {got:.6g} m/s")
-    got = _scalar(f(1.7, 3.0, 3.0), "model_speed(1.7, 3.0, 3.0)")
+    got = answers.number(f(1.7, 3.0, 3.0), "model_speed(1.7, 3.0, 3.0)")
     assert abs(got - 1.7) < 1e-9, f"a model as long as the ship runs at the ship's speed: expected 1.7, got {got:.6g}"
     # same Froude number (6.2.1), computed here: U_m / sqrt(g L_m) = U_s / sqrt(g L_s)
     for U_s, L_m, L_s in ((2.5, 2.0, 80.0), (7.0, 0.5, 120.0), (1.0, 10.0, 40.0)):
-        U_m = _scalar(f(U_s, L_m, L_s), f"model_speed({U_s}, {L_m}, {L_s})")
+        U_m = answers.number(f(U_s, L_m, L_s), f"model_speed({U_s}, {L_m}, {L_s})")
         assert abs(U_m / math.sqrt(9.81 * L_m) - U_s / math.sqrt(9.81 * L_s)) < 1e-9, (
             f"model_speed({U_s}, {L_m}, {L_s}) = {U_m:.6g} m/s does not give the ship's Froude number "
             f"{U_s / math.sqrt(9.81 * L_s):.6g}")

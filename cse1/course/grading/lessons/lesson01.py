@@ -16,7 +16,7 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from cse1.course.grading import graded
+from cse1.course.grading import answers, graded
 from cse1.physics import vessel
 from cse1.physics.vessel import VesselParams
 
@@ -24,26 +24,15 @@ from cse1.physics.vessel import VesselParams
 NU_HAND = (0.3, -0.2, 0.1)
 
 
-def _matrix(value, what: str) -> np.ndarray:
-    """``value`` as a finite (3, 3) float array, or an AssertionError naming ``what``."""
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise AssertionError(f"{what} should return a numpy array of shape (3, 3), "
-                             f"got {type(value).__name__}: {value!r}") from None
-    assert arr.shape == (3, 3), f"{what} should return an array of shape (3, 3), got shape {arr.shape}:\n{arr!r}"
-    assert np.all(np.isfinite(arr)), f"{what} returned NaN or inf:\n{arr!r}"
-    return arr
-
-
 def _D(ns, nu, p: VesselParams) -> np.ndarray:
     nu = np.array(nu, dtype=float)
-    return _matrix(ns["damping_matrix"](nu.copy(), p), f"damping_matrix({np.round(nu, 4).tolist()}, p)")
+    return answers.array(ns["damping_matrix"](nu.copy(), p), (3, 3), f"damping_matrix({np.round(nu, 4).tolist()}, p)")
 
 
 def _CA(ns, nu, p: VesselParams) -> np.ndarray:
     nu = np.array(nu, dtype=float)
-    return _matrix(ns["coriolis_added_mass"](nu.copy(), p), f"coriolis_added_mass({np.round(nu, 4).tolist()}, p)")
+    return answers.array(ns["coriolis_added_mass"](nu.copy(), p), (3, 3),
+                        f"coriolis_added_mass({np.round(nu, 4).tolist()}, p)")
 
 
 def _show(a: np.ndarray) -> str:

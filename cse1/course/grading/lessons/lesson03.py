@@ -22,6 +22,7 @@ from fractions import Fraction
 import numpy as np
 
 from cse1.course.grading import graded
+from cse1.course.grading.answers import same_angle as _same_angle
 
 TOL = 1e-9
 
@@ -33,10 +34,6 @@ def _pose(res, call) -> tuple[float, float, float]:
         raise AssertionError(f"{call} should return a tuple (x1, y1, psi1) of floats, got {res!r}") from None
     assert all(math.isfinite(v) for v in (x1, y1, psi1)), f"{call} returned NaN or inf: {res!r}"
     return x1, y1, psi1
-
-
-def _same_angle(a, b) -> bool:
-    return abs((a - b + math.pi) % (2 * math.pi) - math.pi) < 1e-9
 
 
 def _check_pose(got, want, call, diagnose=None) -> None:

@@ -18,35 +18,18 @@ import math
 import numpy as np
 
 from cse1.course.grading import answers, graded
+from cse1.course.grading.answers import same_angle as _same_angle
 from cse1.course.grading.answers import wrap as _wrap
 
 H = math.pi / 8          # head-on half-width (22.5 deg)
 O = 5 * math.pi / 8      # overtaking bearing (112.5 deg = 22.5 deg abaft the beam)
 TOL = 1e-9
 LABELS = ("HO", "GW", "SO", "OTp", "OTs", "none")
-
-
-
-def _same_angle(a: float, b: float, tol: float = 1e-9) -> bool:
-    return abs(_wrap(a - b)) < tol
+ANGLE = "a number (an angle in rad)"  # what relative_bearing should return
 
 
 def _deg(a: float) -> str:
     return f"{math.degrees(a):.4g} deg"
-
-
-def _float(value, what: str) -> float:
-    return answers.number(value, what, 'a number (an angle in rad)')
-
-
-def _array(value, shape: tuple, what: str) -> np.ndarray:
-    return answers.array(value, shape, what)
-
-
-def _R(psi: float) -> np.ndarray:
-    """R(psi) of (A.5), 2x2: from the body frame to {n}."""
-    c, s = math.cos(psi), math.sin(psi)
-    return np.array([[c, -s], [s, c]])
 
 
 # --------------------------------------------------------------------------------------------
@@ -55,7 +38,8 @@ def _R(psi: float) -> np.ndarray:
 
 def _bearing(ns, p_from, psi_from, p_to) -> float:
     call = f"relative_bearing({tuple(float(v) for v in p_from)}, {psi_from:.6g}, {tuple(float(v) for v in p_to)})"
-    return _float(ns["relative_bearing"](np.array(p_from, float), float(psi_from), np.array(p_to, float)), call), call
+    got = ns["relative_bearing"](np.array(p_from, float), float(psi_from), np.array(p_to, float))
+    return answers.number(got, call, ANGLE), call
 
 
 def _bearing_diag(p_from, psi_from, p_to, got) -> str:
@@ -120,7 +104,7 @@ def test_relative_bearing(ns):
 
 def _body(ns, dp, psi) -> np.ndarray:
     call = f"to_body({tuple(round(float(v), 6) for v in dp)}, {psi:.6g})"
-    return _array(ns["to_body"](np.array(dp, float), float(psi)), (2,), call), call
+    return answers.array(ns["to_body"](np.array(dp, float), float(psi)), (2,), call), call
 
 
 @graded(points=2, timeout=10.0, function="to_body",
@@ -144,7 +128,7 @@ def test_to_body(ns):
         got, call = _body(ns, dp, psi)
         if not np.allclose(got, want, atol=TOL):
             extra = ""
-            if np.allclose(got, _R(psi) @ np.array(dp), atol=TOL):
+            if np.allclose(got, answers.rotation(psi, 2) @ np.array(dp), atol=TOL):
                 extra = " That is R(psi) delta_p (body to {n}); (4.2.20) needs the transpose R(psi)^T ({n} to body)."
             elif np.allclose(got, [dp[0] * math.sin(psi) + dp[1] * math.cos(psi), -dp[0] * math.cos(psi) + dp[1] * math.sin(psi)], atol=TOL):
                 extra = " sin and cos look swapped."
@@ -163,9 +147,10 @@ def test_to_body(ns):
         assert np.linalg.det(M) > 0, f"to_body(., {psi:.4f}) is a reflection (det {np.linalg.det(M):.3f}), not a rotation"
         v = rng.uniform(-20, 20, 2)
         b, call = _body(ns, v, psi)
-        assert np.allclose(_R(psi) @ b, v, atol=1e-9), (
+        back = answers.rotation(psi, 2) @ b
+        assert np.allclose(back, v, atol=1e-9), (
             f"{call} = {np.round(b, 4).tolist()}: rotating it back with R(psi) should give delta_p again, got "
-            f"{np.round(_R(psi) @ b, 4).tolist()} (to_body must be the inverse of R(psi), i.e. R(psi)^T)")
+            f"{np.round(back, 4).tolist()} (to_body must be the inverse of R(psi), i.e. R(psi)^T)")
 
 
 # --------------------------------------------------------------------------------------------
@@ -324,8 +309,8 @@ def test_classify_mirror_symmetry(ns):
 
 def _scene_label(ns, os_pose, os_vel, ts_pose, ts_vel) -> tuple[str, str]:
     p1, p2 = np.array(os_pose[:2], float), np.array(ts_pose[:2], float)
-    beta = _float(ns["relative_bearing"](p1, float(os_pose[2]), p2), "relative_bearing")
-    alpha = _float(ns["relative_bearing"](p2, float(ts_pose[2]), p1), "relative_bearing")
+    beta = answers.number(ns["relative_bearing"](p1, float(os_pose[2]), p2), "relative_bearing", ANGLE)
+    alpha = answers.number(ns["relative_bearing"](p2, float(ts_pose[2]), p1), "relative_bearing", ANGLE)
     psi_rel = _wrap(ts_pose[2] - os_pose[2])
     dp, dv = p2 - p1, np.asarray(ts_vel, float) - np.asarray(os_vel, float)
     closing = bool(dp @ dv < 0.0)
@@ -339,7 +324,7 @@ def _v(psi: float, u: float) -> np.ndarray:
 
 def _rotate(scene, angle, centre, shift):
     os_pose, os_vel, ts_pose, ts_vel = scene
-    R = _R(angle)
+    R = answers.rotation(angle, 2)
     out = []
     for pose in (os_pose, ts_pose):
         p = R @ (np.array(pose[:2]) - centre) + centre + shift
@@ -411,7 +396,7 @@ def test_scenes_from_poses(ns):
 def _corners(ns, ts_pose, x_aft, x_fore, y_port, y_stbd) -> tuple[np.ndarray, str]:
     call = f"region_corners({tuple(round(float(v), 6) for v in ts_pose)}, {x_aft:g}, {x_fore:g}, {y_port:g}, {y_stbd:g})"
     res = ns["region_corners"](tuple(float(v) for v in ts_pose), x_aft, x_fore, y_port, y_stbd)
-    return _array(res, (4, 2), call), call
+    return answers.array(res, (4, 2), call), call
 
 
 _ORDER = ("aft-port", "fore-port", "fore-starboard", "aft-starboard")
@@ -482,6 +467,6 @@ def test_region_corners_invariants(ns):
         assert np.allclose([sides[k] @ sides[(k + 1) % 4] for k in range(4)], 0.0, atol=1e-7), f"{call}: the corners do not make right angles"
         turn = rng.uniform(-math.pi, math.pi)
         turned, call2 = _corners(ns, (pose[0], pose[1], pose[2] + turn), x_aft, x_fore, y_port, y_stbd)
-        assert np.allclose(turned, p0 + (got - p0) @ _R(turn).T, atol=1e-7), (
+        assert np.allclose(turned, p0 + (got - p0) @ answers.rotation(turn, 2).T, atol=1e-7), (
             f"{call2}: turning the TS by {_deg(turn)} should turn its rectangle about the TS centre by the same angle "
             "(clockwise seen from above, North towards East)")

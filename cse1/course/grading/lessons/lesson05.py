@@ -35,18 +35,6 @@ def _fmt(v) -> str:
     return fmt(v, 4)
 
 
-def _float(value, what: str) -> float:
-    return answers.number(value, what)
-
-
-def _se(res, what: str) -> tuple[float, float]:
-    try:
-        s, e = res
-    except (TypeError, ValueError):
-        raise AssertionError(f"{what} should return a pair (s, e) of numbers, got {res!r}") from None
-    return _float(s, what + "[0] (s)"), _float(e, what + "[1] (e)")
-
-
 def _truth_se(p, a, b) -> tuple[float, float]:
     d = b - a
     L = math.hypot(*d)
@@ -96,7 +84,7 @@ def test_cross_track_by_hand(ns):
     ]
     for p, a, b, want in cases:
         call = f"cross_track_error({_fmt(p)}, {_fmt(a)}, {_fmt(b)})"
-        got = _se(f(_a(p), _a(a), _a(b)), call)
+        got = answers.numbers(f(_a(p), _a(a), _a(b)), ("s", "e"), call)
         ok = abs(got[0] - want[0]) < TOL and abs(got[1] - want[1]) < TOL
         assert ok, (f"{call} should be (s, e) = ({want[0]:.4g}, {want[1]:.4g}), got ({got[0]:.4g}, {got[1]:.4g})."
                     + _se_diagnose(got, want, math.hypot(b[0] - a[0], b[1] - a[1])))
@@ -118,7 +106,7 @@ def test_cross_track_reconstructs_the_point(ns):
         s, e = rng.uniform(-10, 35), rng.uniform(-8, 8)
         p = a + s * t + e * n
         call = f"cross_track_error({_fmt(p)}, {_fmt(a)}, {_fmt(b)})"
-        got = _se(f(p.copy(), a.copy(), b.copy()), call)
+        got = answers.numbers(f(p.copy(), a.copy(), b.copy()), ("s", "e"), call)
         assert abs(got[0] - s) < 1e-7 and abs(got[1] - e) < 1e-7, (
             f"{call}: the point lies s = {s:.4f} m along the segment (length {L:.3f} m) from p_k and e = {e:.4f} m "
             f"to {'starboard' if e > 0 else 'port'}, got (s, e) = ({got[0]:.4f}, {got[1]:.4f})." + _se_diagnose(got, (s, e), L))
@@ -155,7 +143,7 @@ def _los_diagnose(got, p, a, b, delta) -> str:
 
 def _los(ns, p, a, b, delta) -> float:
     call = f"los_heading({_fmt(p)}, {_fmt(a)}, {_fmt(b)}, {delta:g})"
-    return _float(ns["los_heading"](_a(p), _a(a), _a(b), delta), call), call
+    return answers.number(ns["los_heading"](_a(p), _a(a), _a(b), delta), call), call
 
 
 @graded(points=2, timeout=10.0, function="los_heading",
@@ -354,10 +342,7 @@ def _truth_replan(reached, blocked, now, at_plan, t, t_plan, interval) -> tuple[
 def _replan(ns, *args) -> tuple[tuple[bool, str], str]:
     call = "should_replan(%s)" % ", ".join(repr(a) for a in args)
     res = ns["should_replan"](*args)
-    try:
-        flag, reason = res
-    except (TypeError, ValueError):
-        raise AssertionError(f"{call} should return a pair (bool, reason), got {res!r}") from None
+    flag, reason = answers.parts(res, ("bool", "reason"), call)
     if not isinstance(flag, (bool, np.bool_)):
         raise AssertionError(f"{call} should return (True or False, reason), got {res!r}")
     if not isinstance(reason, str):
@@ -467,8 +452,8 @@ def test_closed_loop_follows_the_path(ns):
         L = math.hypot(*(b - a))
         if 12.0 <= s <= L - 1.0:
             worst[k] = max(worst.get(k, 0.0), abs(e))
-        psi_d = _float(los(p.copy(), np.array(a, dtype=float), np.array(b, dtype=float), delta),
-                       f"los_heading({_fmt(p)}, {_fmt(a)}, {_fmt(b)}, {delta})")
+        psi_d = answers.number(los(p.copy(), np.array(a, dtype=float), np.array(b, dtype=float), delta),
+                              f"los_heading({_fmt(p)}, {_fmt(a)}, {_fmt(b)}, {delta})")
         rate = max(-U / R, min(U / R, k_psi * _wrap(psi_d - psi)))
         h = 0.5 * rate * dt
         x += U * dt * math.cos(psi + h)

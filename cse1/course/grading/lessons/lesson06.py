@@ -37,11 +37,11 @@ def _fmt_pts(P) -> str:
     return "[" + ", ".join(_fmt(p) for p in np.asarray(P, dtype=float)) + "]"
 
 
-def _float(value, what: str) -> float:
-    return answers.number(value, what)
-
-
 def _vec(value, size: int, what: str) -> np.ndarray:
+    """``size`` finite numbers in any shape (``(3, 2)`` or ``(6,)`` for three points), flattened.
+
+    Not :func:`answers.array`, which wants one exact shape: either layout of the points is right here.
+    """
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -84,7 +84,7 @@ def _de_casteljau(P, theta: float) -> np.ndarray:
 
 def _b(ns, n, i, theta, what=None) -> float:
     call = what or f"bernstein({n}, {i}, {theta!r})"
-    return _float(ns["bernstein"](n, i, theta), call), call
+    return answers.number(ns["bernstein"](n, i, theta), call), call
 
 
 def _bern_diagnose(got, n, i, theta) -> str:
@@ -360,11 +360,7 @@ def _ph(ns, d1, d2, d3):
     d1, d2, d3 = (np.array(v, dtype=float) for v in (d1, d2, d3))
     call = f"path_heading({_fmt(d1)}, {_fmt(d2)}, {_fmt(d3)})"
     res = ns["path_heading"](d1.copy(), d2.copy(), d3.copy())
-    try:
-        psi, ps, ps2 = res
-    except (TypeError, ValueError):
-        raise AssertionError(f"{call} should return a tuple (psi, psi_s, psi_s2) of three numbers, got {res!r}") from None
-    return (_float(psi, call + "[0] (psi)"), _float(ps, call + "[1] (psi_s)"), _float(ps2, call + "[2] (psi_s2)")), call
+    return answers.numbers(res, ("psi", "psi_s", "psi_s2"), call), call
 
 
 def _psi_diagnose(got, d1) -> str:

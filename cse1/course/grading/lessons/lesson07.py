@@ -45,39 +45,14 @@ B_CSEI = np.array([[1.0, 0.0, 1.0, 0.0, 0.0],
 
 
 
-def _float(value, what: str) -> float:
-    return answers.number(value, what)
-
-
-def _vector(value, n: int, what: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise AssertionError(f"{what} should return {n} numbers, got {type(value).__name__}: {value!r}") from None
-    assert arr.shape == (n,), (f"{what} should return an array of shape ({n},), got shape {arr.shape}: "
-                               f"{np.array2string(arr, precision=4)}")
-    assert np.all(np.isfinite(arr)), f"{what} returned NaN or inf: {arr}"
-    return arr
-
-
-def _R(psi: float) -> np.ndarray:
-    c, s = math.cos(psi), math.sin(psi)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 def _body_error(eta, eta_d) -> np.ndarray:
     """z1 by geometry: the error's components along the boat's forward and starboard unit vectors."""
-    dx, dy = eta[0] - eta_d[0], eta[1] - eta_d[1]
-    fwd = (math.cos(eta[2]), math.sin(eta[2]))          # body x in {n}
-    stb = (-math.sin(eta[2]), math.cos(eta[2]))         # body y (starboard) in {n}
-    return np.array([dx * fwd[0] + dy * fwd[1], dx * stb[0] + dy * stb[1], _wrap(eta[2] - eta_d[2])])
+    return answers.to_body((eta[0] - eta_d[0], eta[1] - eta_d[1], _wrap(eta[2] - eta_d[2])), eta[2])
 
 
 def _truth_alpha1(eta, eta_d, eta_d_s, v_d, K1) -> np.ndarray:
     z1 = _body_error(eta, eta_d)
-    fwd = (math.cos(eta[2]), math.sin(eta[2]))
-    stb = (-math.sin(eta[2]), math.cos(eta[2]))
-    ff = np.array([eta_d_s[0] * fwd[0] + eta_d_s[1] * fwd[1], eta_d_s[0] * stb[0] + eta_d_s[1] * stb[1], eta_d_s[2]])
+    ff = answers.to_body(eta_d_s, eta[2])
     return -np.asarray(K1) @ z1 + ff * v_d
 
 
@@ -94,12 +69,12 @@ def _truth_sdot(eta, eta_d, eta_d_s, v_d, mu) -> float:
 def _call_alpha1(ns, eta, eta_d, eta_d_s, v_d, K1):
     call = f"alpha1({_fmt(eta)}, {_fmt(eta_d)}, {_fmt(eta_d_s)}, {v_d:g}, K1={_fmt(K1)})"
     got = ns["alpha1"](_a(eta), _a(eta_d), _a(eta_d_s), float(v_d), _a(K1))
-    return _vector(got, 3, call), call
+    return answers.array(got, (3,), call), call
 
 
 def _alpha1_diagnose(got, eta, eta_d, eta_d_s, v_d, K1) -> str:
     eta, eta_d, eta_d_s, K1 = _a(eta), _a(eta_d), _a(eta_d_s), _a(K1)
-    R = _R(eta[2])
+    R = answers.rotation(eta[2])
     e = eta - eta_d
     ew = e.copy()
     ew[2] = _wrap(e[2])
@@ -200,7 +175,7 @@ def test_alpha1_is_a_body_frame_velocity(ns):
 
 def _call_sdot(ns, eta, eta_d, eta_d_s, v_d, mu):
     call = f"update_law({_fmt(eta)}, {_fmt(eta_d)}, {_fmt(eta_d_s)}, {v_d:g}, {mu:g})"
-    return _float(ns["update_law"](_a(eta), _a(eta_d), _a(eta_d_s), float(v_d), float(mu)), call), call
+    return answers.number(ns["update_law"](_a(eta), _a(eta_d), _a(eta_d_s), float(v_d), float(mu)), call), call
 
 
 def _sdot_diagnose(got, eta, eta_d, eta_d_s, v_d, mu) -> str:
@@ -299,9 +274,9 @@ def _closed_loop(ns, path, eta0, s0, T, K1, K2, mu, b, U=0.2):
         eta, nu, s = x[:3], x[3:6], float(x[6])
         ed, eds, eds2 = path(s)
         vd = U / math.hypot(eds[0], eds[1])        # (2.2.6a); constant on a line or a circle: v_d^s = v_d^t = 0
-        a1 = _vector(a1f(eta.copy(), ed.copy(), eds.copy(), vd, K1.copy()), 3, "alpha1(...) in the closed loop")
-        sdot = _float(slf(eta.copy(), ed.copy(), eds.copy(), vd, mu), "update_law(...) in the closed loop")
-        RT = _R(eta[2]).T
+        a1 = answers.array(a1f(eta.copy(), ed.copy(), eds.copy(), vd, K1.copy()), (3,), "alpha1(...) in the closed loop")
+        sdot = answers.number(slf(eta.copy(), ed.copy(), eds.copy(), vd, mu), "update_law(...) in the closed loop")
+        RT = answers.rotation(eta[2]).T
         r = nu[2]
         S = np.array([[0.0, -r, 0.0], [r, 0.0, 0.0], [0.0, 0.0, 0.0]])
         e = eta - ed
@@ -400,7 +375,7 @@ def _call_ginv(ns, B, tau, W=None):
     B, tau = _a(B), _a(tau)
     call = f"generalized_inverse(B={_fmt(B)}, tau={_fmt(tau)}" + (")" if W is None else f", W={_fmt(W)})")
     got = ns["generalized_inverse"](B.copy(), tau.copy(), None if W is None else _a(W))
-    return _vector(got, B.shape[1], call), call
+    return answers.array(got, (B.shape[1],), call), call
 
 
 def _ginv_diagnose(got, B, tau, W) -> str:
@@ -512,11 +487,8 @@ def test_weighted_generalized_inverse(ns):
 def _call_polar(ns, ux, uy):
     call = f"vsp_magnitude_angle({ux:g}, {uy:g})"
     res = ns["vsp_magnitude_angle"](float(ux), float(uy))
-    try:
-        u, a = res
-    except (TypeError, ValueError):
-        raise AssertionError(f"{call} should return a pair (u, alpha), got {res!r}") from None
-    return _float(u, call + "[0] (u)"), _float(a, call + "[1] (alpha)"), call
+    u, a = answers.numbers(res, ("u", "alpha"), call)
+    return u, a, call
 
 
 def _polar_diagnose(u, a, ux, uy) -> str:

@@ -42,11 +42,6 @@ KEYS = ("damping", "spd", "commute", "sum", "ratio")
 
 
 
-def _R(psi: float) -> np.ndarray:
-    c, s = math.cos(psi), math.sin(psi)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 def _observer_D(D) -> np.ndarray:
     """D with the negative eigenvalues of its symmetric part removed (condition 1), skew part kept."""
     D = np.asarray(D, dtype=float)
@@ -55,20 +50,6 @@ def _observer_D(D) -> np.ndarray:
 
 
 D_OBS = _observer_D(D_CSEI)
-
-
-def _to_body(v_n, psi: float) -> np.ndarray:
-    """A planar {n} vector's components along the boat's forward and starboard axes (z unchanged)."""
-    fwd = (math.cos(psi), math.sin(psi))
-    stb = (-math.sin(psi), math.cos(psi))
-    return np.array([v_n[0] * fwd[0] + v_n[1] * fwd[1], v_n[0] * stb[0] + v_n[1] * stb[1], v_n[2]])
-
-
-def _to_ned(v_b, psi: float) -> np.ndarray:
-    """A body vector (forward, starboard, z) in {n}: forward * fwd + starboard * stb."""
-    fwd = (math.cos(psi), math.sin(psi))
-    stb = (-math.sin(psi), math.cos(psi))
-    return np.array([v_b[0] * fwd[0] + v_b[1] * stb[0], v_b[0] * fwd[1] + v_b[1] * stb[1], v_b[2]])
 
 
 def _truth_rhs(eta_hat, nu_hat, b_hat, y, tau, M, D, L1, L2, L3):
@@ -82,24 +63,9 @@ def _truth_rhs(eta_hat, nu_hat, b_hat, y, tau, M, D, L1, L2, L3):
         y = _a(y)
         e = np.array([y[0] - eta_hat[0], y[1] - eta_hat[1], _wrap(y[2] - eta_hat[2])])
         psi = float(y[2])
-    eta_dot = _to_ned(nu_hat, psi) + L1 @ e
-    force = -D @ nu_hat + _to_body(b_hat, psi) + _to_body(L2 @ e, psi) + tau
+    eta_dot = answers.to_ned(nu_hat, psi) + L1 @ e
+    force = -D @ nu_hat + answers.to_body(b_hat, psi) + answers.to_body(L2 @ e, psi) + tau
     return eta_dot, np.linalg.solve(M, force), L3 @ e
-
-
-def _vector(value, n: int, what: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise AssertionError(f"{what} should be {n} numbers, got {type(value).__name__}: {value!r}") from None
-    assert arr.shape == (n,), (f"{what} should be an array of shape ({n},), got shape {arr.shape}: "
-                               f"{np.array2string(arr, precision=4)}")
-    assert np.all(np.isfinite(arr)), f"{what} is NaN or inf: {arr}"
-    return arr
-
-
-def _matrix(value, what: str) -> np.ndarray:
-    return answers.array(value, (3, 3), what)
 
 
 # --------------------------------------------------------------------------------------------
@@ -111,16 +77,9 @@ def _call_rhs(ns, eta_hat, nu_hat, b_hat, y, tau, M, D, L1, L2, L3):
             f"y={'None' if y is None else _fmt(y)}, tau={_fmt(tau)}, M={_fmt(M)}, D={_fmt(D)}, L1={_fmt(L1)}, "
             f"L2={_fmt(L2)}, L3={_fmt(L3)})")
     args = [_a(eta_hat), _a(nu_hat), _a(b_hat), None if y is None else _a(y), _a(tau)] + [_a(X) for X in (M, D, L1, L2, L3)]
-    got = ns["observer_rhs"](*args)
-    try:
-        parts = tuple(got)
-    except TypeError:
-        raise AssertionError(f"{call} should return three arrays (eta_hat_dot, nu_hat_dot, b_hat_dot), got "
-                             f"{type(got).__name__}: {got!r}") from None
-    assert len(parts) == 3, (f"{call} should return three arrays (eta_hat_dot, nu_hat_dot, b_hat_dot), got "
-                             f"{len(parts)} items")
     names = ("eta_hat_dot", "nu_hat_dot", "b_hat_dot")
-    return tuple(_vector(p, 3, f"{names[k]} of {call}") for k, p in enumerate(parts)), call
+    parts = answers.parts(ns["observer_rhs"](*args), names, call)
+    return tuple(answers.array(p, (3,), f"{call}[{k}] ({names[k]})") for k, p in enumerate(parts)), call
 
 
 def _variants(eta_hat, nu_hat, b_hat, y, tau, M, D, L1, L2, L3):
@@ -135,7 +94,7 @@ def _variants(eta_hat, nu_hat, b_hat, y, tau, M, D, L1, L2, L3):
     raw = y - eta_hat
     e = raw.copy()
     e[2] = _wrap(raw[2])
-    R, Rh = _R(y[2]), _R(eta_hat[2])
+    R, Rh = answers.rotation(y[2]), answers.rotation(eta_hat[2])
     RT = R.T
 
     def out(eta_dot, force, b_dot, Minv=Mi):
@@ -264,7 +223,8 @@ def test_observer_rhs_injection_and_dead_reckoning(ns):
         A = rng.uniform(-1, 1, (3, 3))
         L1, L2, L3 = (A @ A.T + np.diag(rng.uniform(0.1, 2, 3)) for _ in range(3))
         psi = float(eta_hat[2])
-        model = (_to_ned(nu_hat, psi), np.linalg.solve(M_CSEI, -D_CSEI @ nu_hat + _to_body(b_hat, psi) + tau), np.zeros(3))
+        model = (answers.to_ned(nu_hat, psi),
+                 np.linalg.solve(M_CSEI, -D_CSEI @ nu_hat + answers.to_body(b_hat, psi) + tau), np.zeros(3))
         args = (eta_hat, nu_hat, b_hat, eta_hat.copy(), tau, M_CSEI, D_CSEI, L1, L2, L3)
         _check_rhs(ns, args, model, "y = eta_hat: no injection, the design model (3.2.1) with b = b_hat", atol=1e-8)
         args = (eta_hat, nu_hat, b_hat, None, tau, M_CSEI, D_CSEI, L1, L2, L3)
@@ -325,7 +285,7 @@ def test_observer_rhs_turns_with_the_scene(ns):
         args = (eta_hat, nu_hat, b_hat, y, tau, M_CSEI, D_CSEI, L1, L2, L3)
         got, call = _call_rhs(ns, *args)
         theta = float(rng.uniform(-PI, PI))
-        Rt = _R(theta)
+        Rt = answers.rotation(theta)
         pivot = np.array([*rng.uniform(-10, 10, 2), 0.0])
         turned = [pivot + Rt @ (p - pivot) + np.array([0.0, 0.0, theta]) for p in (eta_hat, y)]
         eta_hat2, y2 = turned
@@ -357,13 +317,14 @@ def test_observer_converges_on_the_design_model(ns):
         nu_hat, b_hat = np.zeros(3), np.zeros(3)
         for k in range(int(round(T / dt))):
             # the thrusters hold the course: 0.15 N ahead, and what cancels the bias (the observer must find b)
-            tau = np.array([0.15, 0.0, 0.0]) - _to_body(B_THESIS, eta[2])
+            tau = np.array([0.15, 0.0, 0.0]) - answers.to_body(B_THESIS, eta[2])
             y = np.array([eta[0], eta[1], _wrap(eta[2])])
             parts = rhs(eta_hat.copy(), nu_hat.copy(), b_hat.copy(), y, tau.copy(), M.copy(), D.copy(),
                         L1.copy(), L2.copy(), L3.copy())
-            ed, nd, bd = (_vector(p, 3, f"observer_rhs(...) in the closed loop ({name}, t = {k * dt:.2f} s)") for p in parts)
-            nu_dot = Minv @ (-D @ nu + _to_body(B_THESIS, eta[2]) + tau)
-            eta = eta + dt * _to_ned(nu, eta[2])
+            what = f"observer_rhs(...) in the closed loop ({name}, t = {k * dt:.2f} s)"
+            ed, nd, bd = (answers.array(p, (3,), what) for p in parts)
+            nu_dot = Minv @ (-D @ nu + answers.to_body(B_THESIS, eta[2]) + tau)
+            eta = eta + dt * answers.to_ned(nu, eta[2])
             nu = nu + dt * nu_dot
             eta_hat, nu_hat, b_hat = eta_hat + dt * ed, nu_hat + dt * nd, b_hat + dt * bd
             err = max(abs(eta[0] - eta_hat[0]), abs(eta[1] - eta_hat[1]))
@@ -579,11 +540,11 @@ def _design_run(L1, L2, L3, seed: int, T: float = 40.0, dt: float = 0.01) -> np.
         y = eta + noise[k]
         e = y - eta_hat
         e[2] = _wrap(e[2])
-        R = _R(y[2])
+        R = answers.rotation(y[2])
         eta_hat_dot = R @ nu_hat + L1 @ e
         nu_hat_dot = Minv @ (-D @ nu_hat + R.T @ b_hat + R.T @ (L2 @ e) + tau)
         b_hat_dot = L3 @ e
-        Rt = _R(eta[2])
+        Rt = answers.rotation(eta[2])
         nu_dot = Minv @ (-D @ nu + Rt.T @ B_THESIS + tau)
         eta, nu = eta + dt * (Rt @ nu), nu + dt * nu_dot
         eta_hat, nu_hat, b_hat = eta_hat + dt * eta_hat_dot, nu_hat + dt * nu_hat_dot, b_hat + dt * b_hat_dot
@@ -602,13 +563,8 @@ def _design_run(L1, L2, L3, seed: int, T: float = 40.0, dt: float = 0.01) -> np.
              "noisier, a larger L1 passes more of the GNSS noise into eta_hat; try them with design_run() in the notebook")
 def test_chosen_gains_beat_the_requirements(ns):
     """Your gains: conditions 2-4, and on the design model with noise b_hat within 0.1 N / 0.02 N m of b from 20 s on."""
-    got = ns["choose_gains"]()
-    try:
-        parts = tuple(got)
-    except TypeError:
-        raise AssertionError(f"choose_gains() should return (L1, L2, L3), got {type(got).__name__}: {got!r}") from None
-    assert len(parts) == 3, f"choose_gains() should return three (3, 3) arrays (L1, L2, L3), got {len(parts)} items"
-    L1, L2, L3 = (_matrix(p, f"choose_gains()[{k}] (L{k + 1})") for k, p in enumerate(parts))
+    parts = answers.parts(ns["choose_gains"](), ("L1", "L2", "L3"), "choose_gains()")
+    L1, L2, L3 = (answers.array(p, (3, 3), f"choose_gains()[{k}] (L{k + 1})") for k, p in enumerate(parts))
     c = _truth_conditions(L1, L2, L3, D_OBS)
     bad = [_MEANING[k] for k in ("spd", "commute", "sum", "ratio") if not c[k]]
     assert not bad, (f"choose_gains() = (L1={_fmt(L1)}, L2={_fmt(L2)}, L3={_fmt(L3)}) violates the condition(s): "

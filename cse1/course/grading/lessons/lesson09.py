@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from cse1.course.grading import graded
+from cse1.course.grading import answers, graded
 from cse1.course.grading.answers import fmt
 
 PI = math.pi
@@ -36,30 +36,6 @@ H = 0.05                                         # [s]: 20 Hz keeps the closed l
 
 def _fmt(v) -> str:
     return fmt(v, 4)
-
-
-def _to_body(b, psi: float) -> np.ndarray:
-    """An {n} force (North, East, yaw) as components along the boat's forward and starboard axes."""
-    fwd = (math.cos(psi), math.sin(psi))
-    stb = (-math.sin(psi), math.cos(psi))
-    return np.array([b[0] * fwd[0] + b[1] * fwd[1], b[0] * stb[0] + b[1] * stb[1], b[2]])
-
-
-def _to_ned(v, psi: float) -> np.ndarray:
-    """A body vector (forward, starboard, yaw) in {n}."""
-    fwd = (math.cos(psi), math.sin(psi))
-    stb = (-math.sin(psi), math.cos(psi))
-    return np.array([v[0] * fwd[0] + v[1] * stb[0], v[0] * fwd[1] + v[1] * stb[1], v[2]])
-
-
-def _vector(value, n: int, what: str) -> np.ndarray:
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise AssertionError(f"{what} should be {n} numbers, got {type(value).__name__}: {value!r}") from None
-    assert arr.shape == (n,), f"{what} should be an array of shape ({n},), got shape {arr.shape}: {arr!r}"
-    assert np.all(np.isfinite(arr)), f"{what} is NaN or inf: {arr}"
-    return arr
 
 
 class _Recorder:
@@ -127,16 +103,13 @@ def _loop(ns, *, eta0, T, controller, bias=B_THESIS, sigma=SIGMA, seed=1, h=H, w
             n_calls = len(controller.calls)
             where = f"gnc_step(...) at t = {t:.2f} s{what}"
             out = step(sensors, observer, controller, allocator, sim, t, h, tau_applied.copy(), np.array(bias, float))
-            try:
-                y, tau, u, tau_new = out
-            except (TypeError, ValueError):
-                raise AssertionError(f"{where} should return four things, (y, tau, u, tau_applied); got "
-                                     f"{type(out).__name__}: {out!r}") from None
+            y, tau, u, tau_new = answers.parts(out, ("y", "tau", "u", "tau_applied"), where)
+            at = f" at t = {t:.2f} s{what}"
             if y is not None:
-                y = _vector(y, 3, f"{where}: y")
-            tau = _vector(tau, 3, f"{where}: tau")
-            u = _vector(u, 5, f"{where}: u")
-            tau_new = _vector(tau_new, 3, f"{where}: tau_applied")
+                y = answers.array(y, (3,), f"gnc_step(...)[0] (y){at}")
+            tau = answers.array(tau, (3,), f"gnc_step(...)[1] (tau){at}")
+            u = answers.array(u, (5,), f"gnc_step(...)[2] (u){at}")
+            tau_new = answers.array(tau_new, (3,), f"gnc_step(...)[3] (tau_applied){at}")
             assert abs(sim.time - (t + h)) < 1e-9, (
                 f"{where}: the simulator's clock went from {t:.2f} s to {sim.time:.4f} s; one call of gnc_step must "
                 f"advance the physics by exactly one step of h = {h:g} s (sim.step once)")
@@ -241,7 +214,7 @@ def test_controller_sees_only_the_estimates(ns):
             extra = " (b_hat was left out: the controller then assumes no bias at all)"
         elif _close(b_hat, -bh):
             extra = " (its sign is flipped: pass b_hat as the observer has it, the law (B.7) subtracts R^T b_hat)"
-        elif _close(b_hat, _to_body(bh, r["eta"][2]), 1e-6) or _close(b_hat, _to_body(bh, states[0][0][2]), 1e-6):
+        elif _close(b_hat, answers.to_body(bh, r["eta"][2]), 1e-6) or _close(b_hat, answers.to_body(bh, states[0][0][2]), 1e-6):
             extra = " (it was turned into {b}: pass b_hat in {n}, the controller rotates it itself)"
         raise AssertionError(f"{at} the controller was given b_hat = {_fmt(b_hat)}, the observer's is {_fmt(bh)}{extra}")
 
@@ -270,12 +243,12 @@ def test_bias_acts_in_the_NE_frame(ns):
                      what=f" (no thrust, heading {name}, the thesis' bias)")
         for r in rows[:-1]:
             direct = r["sim_tau"] - r["B"] @ r["sim_u"]
-            want = _to_body(B_THESIS, r["eta"][2])
+            want = answers.to_body(B_THESIS, r["eta"][2])
             if np.abs(direct - want).max() > 0.02:
                 extra = ""
                 if np.allclose(direct, B_THESIS, atol=1e-6):
                     extra = " That is b itself, not rotated into {b}."
-                elif np.allclose(direct, _to_ned(B_THESIS, r["eta"][2]), atol=0.02):
+                elif np.allclose(direct, answers.to_ned(B_THESIS, r["eta"][2]), atol=0.02):
                     extra = " That is R(psi) b: the transpose R(psi)^T takes an {n} force into {b}."
                 elif np.allclose(direct, -want, atol=0.02):
                     extra = " The sign is flipped: the bias pushes the boat, add it as it is."
@@ -338,11 +311,8 @@ def _call_kpis(ns, p, p_d, following, what=""):
     call = f"deviation_kpis(p, p_d, following){what}"
     for a, b in zip(args, (p, p_d, following)):
         assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), f"{call} changed its input arrays; leave them as they are"
-    try:
-        mean, mx = res
-    except (TypeError, ValueError):
-        raise AssertionError(f"{call} should return a pair (mean, max), got {type(res).__name__}: {res!r}") from None
-    vals = []
+    mean, mx = answers.parts(res, ("mean", "max"), call)
+    vals = []  # not answers.number: (nan, nan) is the right answer when no sample counts
     for v, name in ((mean, "mean"), (mx, "max")):
         try:
             x = float(np.asarray(v, dtype=float).reshape(()))

@@ -29,10 +29,6 @@ def _fmt(v) -> str:
     return fmt(v, 6)
 
 
-def _float(value, what: str) -> float:
-    return answers.number(value, what)
-
-
 # --------------------------------------------------------------------------------------------
 # Exercise A: CPA and TCPA
 # --------------------------------------------------------------------------------------------
@@ -41,19 +37,11 @@ def _call(p_os, v_os, p_ts, v_ts) -> str:
     return f"cpa_tcpa({_fmt(p_os)}, {_fmt(v_os)}, {_fmt(p_ts)}, {_fmt(v_ts)})"
 
 
-def _pair(res, what: str):
-    try:
-        d, t = res
-    except (TypeError, ValueError):
-        raise AssertionError(f"{what} should return a pair (dcpa, tcpa), got {type(res).__name__}: {res!r}") from None
-    return d, t
-
-
 def _cpa(ns, p_os, v_os, p_ts, v_ts) -> tuple[float, float, str]:
     args = [np.array(a, dtype=float) for a in (p_os, v_os, p_ts, v_ts)]
     call = _call(*args)
-    d, t = _pair(ns["cpa_tcpa"](*args), call)
-    return _float(d, call + "[0] (dcpa)"), _float(t, call + "[1] (tcpa)"), call
+    d, t = answers.numbers(ns["cpa_tcpa"](*args), ("dcpa", "tcpa"), call)
+    return d, t, call
 
 
 def _cpa_diagnose(case, got) -> str:
@@ -122,11 +110,6 @@ def test_cpa_by_hand(ns):
                     f"{_cpa_diagnose(case, (d, t))}")
 
 
-def _rotation(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s], [s, c]])
-
-
 @graded(points=2, timeout=20.0, function="cpa_tcpa",
         hint="build the scene backwards to check yourself: put the TS at dp = b - T dv with b perpendicular to dv; "
              "then tcpa = T and dcpa = |b| (T >= 0) or |dp| (T < 0); only relative positions and velocities matter")
@@ -153,7 +136,7 @@ def test_cpa_by_construction(ns):
                f"range {np.linalg.norm(dp):.4f} m)")
             + f"; {call} returned ({d:.6g}, {t:.6g}).{_cpa_diagnose((p_os, v_os, p_ts, v_ts), (d, t))}")
         # the same scene turned about a point and moved; mirrored East <-> West; each ship seen from the other
-        R = _rotation(float(rng.uniform(-PI, PI)))
+        R = answers.rotation(float(rng.uniform(-PI, PI)), 2)
         c, w = rng.uniform(-30, 30, 2), rng.uniform(-0.3, 0.3, 2)
         M = np.diag([1.0, -1.0])
         variants = {
@@ -178,7 +161,7 @@ def test_cpa_by_construction(ns):
 def _broadcast_call(f, args, call: str):
     """f(*args) for arrays of several scenes; a numpy shape error becomes a message about the last axis."""
     try:
-        return _pair(f(*args), call)
+        return answers.parts(f(*args), ("dcpa", "tcpa"), call)
     except (ValueError, IndexError) as exc:
         raise AssertionError(f"{call} raised {type(exc).__name__}: {exc}. The inputs are arrays of shape (..., 2), one "
                              "scene per leading index: take components and sums on the last axis only "
@@ -186,6 +169,7 @@ def _broadcast_call(f, args, call: str):
 
 
 def _shape_of(value, what: str) -> np.ndarray:
+    """``value`` as a float array of any shape, NaN allowed: the broadcast test judges its shape and values."""
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -246,7 +230,7 @@ def test_cpa_broadcasts(ns):
                 f"({dd:.6g}, {tt:.6g}): the OS {i} against the TS {j} must not depend on the other scenes in the arrays")
     # plain lists of one scene: one value each
     call = "cpa_tcpa([0, 0], [1, 0], [10, 5], [-1, 0])"
-    d, t = _pair(f([0, 0], [1, 0], [10, 5], [-1, 0]), call)
+    d, t = answers.parts(f([0, 0], [1, 0], [10, 5], [-1, 0]), ("dcpa", "tcpa"), call)
     assert np.size(d) == 1 and np.size(t) == 1, f"{call} should return one number each, got {d!r}, {t!r}"
     assert abs(float(np.asarray(d).reshape(())) - 5.0) < 1e-9 and abs(float(np.asarray(t).reshape(())) - 5.0) < 1e-9, (
         f"{call} (lists, not arrays) returned ({d!r}, {t!r}), expected (5, 5): convert the inputs with np.asarray")
@@ -259,10 +243,7 @@ def test_cpa_broadcasts(ns):
 def _r17(ns, t, psi, t_onset, t_act, tol, what: str):
     call = f"rule17_keeps_course(t, psi, t_onset={t_onset:g}, t_act={t_act:g}, tolerance={tol:.6g})"
     res = ns["rule17_keeps_course"](np.array(t, dtype=float), np.array(psi, dtype=float), t_onset, t_act, tol)
-    try:
-        passed, t_fail = res
-    except (TypeError, ValueError):
-        raise AssertionError(f"{what}: {call} should return a pair (passed, t_fail), got {res!r}") from None
+    passed, t_fail = answers.parts(res, ("passed", "t_fail"), f"{what}: {call}")
     assert isinstance(passed, (bool, np.bool_)), (
         f"{what}: {call} should return passed as a bool (True / False), got {type(passed).__name__}: {passed!r}")
     passed = bool(passed)
@@ -270,7 +251,7 @@ def _r17(ns, t, psi, t_onset, t_act, tol, what: str):
         assert t_fail is None, f"{what}: {call} passed but gave t_fail = {t_fail!r}; a pass is (True, None)"
         return True, None, call
     assert t_fail is not None, f"{what}: {call} returned (False, None); a failure gives the time of the first failing sample"
-    return False, _float(t_fail, f"{what}: {call}[1] (t_fail)"), call
+    return False, answers.number(t_fail, f"{what}: {call}[1] (t_fail)"), call
 
 
 def _ramp(t, t0, rate, total=None):
@@ -389,11 +370,8 @@ def test_rule17_headings_on_any_branch(ns):
 def _wilson(ns, k, n, z=None):
     call = f"wilson_interval({k}, {n}" + ("" if z is None else f", z={z:g}") + ")"
     res = ns["wilson_interval"](k, n) if z is None else ns["wilson_interval"](k, n, z)
-    try:
-        lo, hi = res
-    except (TypeError, ValueError):
-        raise AssertionError(f"{call} should return a pair (lo, hi), got {type(res).__name__}: {res!r}") from None
-    return _float(lo, call + "[0] (lo)"), _float(hi, call + "[1] (hi)"), call
+    lo, hi = answers.numbers(res, ("lo", "hi"), call)
+    return lo, hi, call
 
 
 def _score_roots(k: int, n: int, z: float) -> tuple[float, float]:
