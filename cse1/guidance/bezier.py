@@ -1105,6 +1105,12 @@ class BezierPath:
         it is known). Corridor breadths: ``zetas`` (one per leg), or from ``occupancy`` and
         ``cell`` by :func:`corridor_breadth`, or ``params.zeta``. WPs closer than ``min_leg`` to
         the previous one are merged. Raises InputError for fewer than two distinct WPs.
+
+        Examples
+        --------
+        >>> path = BezierPath.from_waypoints([(0, 0), (10, 0), (20, 10)], psi0=0.0)   # heading North
+        >>> path.n_segments, path.eta_d(path.s_max).round(4).tolist()   # ends at the last WP, heading 45 deg
+        (2, [20.0, 10.0, 0.7854])
         """
         W = _points(waypoints, "waypoints")
         path = cls(W[0], psi0, params, **overrides)

@@ -80,6 +80,14 @@ def grid_astar(occupancy: ArrayLike, cell: ArrayLike, start: ArrayLike, goal: Ar
     ------
     InputError
         Start or goal outside the map or in an obstructed cell.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> occ = np.zeros((10, 10), dtype=bool); occ[4:6, 2:8] = True   # a wall across the map
+    >>> res = grid_astar(occ, (3.0, 3.0), (3.0, 15.0), (27.0, 15.0))
+    >>> res.found, round(res.path_length, 2), res.expanded      # round the wall, 8-connected
+    (True, 33.21, 25)
     """
     t0 = time.perf_counter()
     occ = checks.occupancy_grid(occupancy)

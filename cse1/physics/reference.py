@@ -211,6 +211,12 @@ def simulate(
     Returns
     -------
     ReferenceResult
+
+    Examples
+    --------
+    >>> res = simulate(10.0, nu0=(0.2, 0.0, 0.0))      # coasting from 0.2 m/s: damping slows the boat
+    >>> float(res.t[-1]), round(float(res.nu[-1, 0]), 4)
+    (10.0, 0.1296)
     """
     p = VesselParams() if params is None else params
     if not math.isfinite(T) or T < 0:

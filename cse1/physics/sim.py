@@ -297,6 +297,13 @@ class Simulator:
     through the RK4 stages, like the thesis model's input. Each VSP command (x, y) is limited to
     the disc of radius ``limits.vsp_max`` and the BT to ``±limits.bt_max`` before it reaches
     MuJoCo; :attr:`u` tells what was applied.
+
+    Examples
+    --------
+    >>> with Simulator() as sim:
+    ...     sim.step(tau=(1.0, 0.0, 0.0), n=100)      # 1 s of a 1 N surge force from rest
+    ...     round(float(sim.nu[0]), 3)                # u [m/s]
+    0.061
     """
 
     def __init__(

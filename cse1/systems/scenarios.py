@@ -848,6 +848,12 @@ def load(name_or_path: str | os.PathLike[str] | Scenario) -> Scenario:
     ScenarioError
         Unknown name (the message lists the built-ins), missing or unreadable file, or a bad
         file (see :func:`loads`).
+
+    Examples
+    --------
+    >>> sc = load("head_on")                  # the thesis' head-on encounter (6.4.3)
+    >>> sc.name, len(sc.ships), sc.expected
+    ('head_on', 1, ('HO',))
     """
     if isinstance(name_or_path, Scenario):
         return name_or_path

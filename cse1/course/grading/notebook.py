@@ -308,81 +308,102 @@ def grade_notebook(path, lesson: str | None = None, *, timeout_total: float = 30
     lid = lesson_id(lesson) if lesson is not None else "?"
     mod = lesson_module(lid, module)
     tests: list[GradedTest] = list(vars(mod).get("__graded_tests__", []))
-    spec = module_spec(module if module is not None else mod)
-    cells = exercise_cells(nb)
-    titles = {c["n"]: cell_title(c) for c in cells}
+    grading = _Grading(tests, exercise_cells(nb), module_spec(module if module is not None else mod),
+                       float(timeout_total), float(load_timeout), t_start + float(timeout_total))
+    grading.run(p.resolve().parent)
+    return GradeReport(lesson=lid, notebook=str(p), tests=grading.final(), load_messages=grading.load_messages(),
+                       notes=grading.notes, duration=time.monotonic() - t_start)
 
-    results: dict[int, TestResult] = {}
-    load: dict[int, str] = {}
-    notes: list[str] = []
-    if not cells:
-        notes.append(f"no code cells tagged '{EXERCISE_TAG}' in the notebook, so none of it was graded "
-                     "(were the cell tags removed?)")
 
-    def on_event(ev: dict) -> None:
+class _Grading:
+    """One notebook's grading: the child process started again after every cell or test that
+    crashed or hung it (that item skipped or scored 0), until every test has run or the total
+    time is up. Holds the verdicts as the child reports them."""
+
+    def __init__(self, tests: list[GradedTest], cells: list[dict], spec, timeout_total: float,
+                 load_timeout: float, deadline: float) -> None:
+        self.tests, self.cells, self.spec = tests, cells, spec
+        self.timeout_total, self.load_timeout, self.deadline = timeout_total, load_timeout, deadline
+        self.titles = {c["n"]: cell_title(c) for c in cells}
+        self.results: dict[int, TestResult] = {}
+        self.load: dict[int, str] = {}
+        self.notes: list[str] = []
+        self.skip: list[int] = []
+        self.start = 0
+        if not cells:
+            self.notes.append(f"no code cells tagged '{EXERCISE_TAG}' in the notebook, so none of it was graded "
+                              "(were the cell tags removed?)")
+
+    def on_event(self, ev: dict) -> None:
         if ev.get("ev") == "cell_done" and ev.get("message"):
-            load.setdefault(int(ev["n"]), f"{titles.get(int(ev['n']), 'exercise cell')}: {ev['message']}")
+            self.load.setdefault(int(ev["n"]), f"{self.titles.get(int(ev['n']), 'exercise cell')}: {ev['message']}")
         elif ev.get("ev") == "test_done":
             i = int(ev["i"])
-            results.setdefault(i, TestResult(**ev["result"]))
+            self.results.setdefault(i, TestResult(**ev["result"]))
 
-    deadline = t_start + float(timeout_total)
-    skip: list[int] = []
-    start = 0
-    attempt = 0
-    with tempfile.TemporaryDirectory(prefix="cse1-grade-") as tmp:
-        while start < len(tests) or attempt == 0:
-            attempt += 1
-            job = {"attempt": attempt, "module": spec, "cells": cells, "skip": skip,
-                   "load_timeout": float(load_timeout), "start": start, "n_tests": len(tests),
-                   "test_names": [t.name for t in tests]}
-            run = _run_child(job, Path(tmp), p.resolve().parent, tests, deadline, on_event)
-            if run.done:
-                break
-            cur = run.current
-            if run.killed == "total":
-                limit_text = f"the total time limit of {float(timeout_total):g} s was reached"
-                if cur is not None and cur[0] == "cell":
-                    load.setdefault(cur[1], f"{titles.get(cur[1])}: still running when {limit_text}")
-                notes.append(f"grading stopped: {limit_text}")
-                break
-            if cur is None:  # died outside a cell or a test: a grader problem, not the notebook's
-                tail = "\n".join(run.stderr.strip().splitlines()[-5:])
-                why = run.fatal or (_ended(run) + (f"\n{tail}" if tail else ""))
-                notes.append(f"the grader could not run the tests: {why}")
-                break
-            kind, key, limit = cur
-            if kind == "cell":
-                if run.killed == "item":
-                    msg = (f"took longer than {limit:g} s to run and was stopped (an endless loop at the "
-                           "top level of the cell?); nothing of this cell was kept")
-                else:
-                    msg = f"{_ended(run)}; nothing of this cell was kept"
-                load[key] = f"{titles.get(key)}: {msg}"
-                skip = sorted(set(skip) | {key})
+    def run(self, folder: Path) -> None:
+        """Run the child until the tests are done, the time is up or the grader itself fails."""
+        attempt = 0
+        with tempfile.TemporaryDirectory(prefix="cse1-grade-") as tmp:
+            while self.start < len(self.tests) or attempt == 0:
+                attempt += 1
+                job = {"attempt": attempt, "module": self.spec, "cells": self.cells, "skip": self.skip,
+                       "load_timeout": self.load_timeout, "start": self.start, "n_tests": len(self.tests),
+                       "test_names": [t.name for t in self.tests]}
+                run = _run_child(job, Path(tmp), folder, self.tests, self.deadline, self.on_event)
+                if run.done or not self._after(run):
+                    break
+                if attempt > len(self.cells) + len(self.tests) + 2:  # cannot happen; a safety net
+                    self.notes.append("grading stopped: too many restarts of the grading process")
+                    break
+
+    def _after(self, run) -> bool:
+        """Record why the child stopped short; True to start it again past the item."""
+        cur = run.current
+        if run.killed == "total":
+            limit_text = f"the total time limit of {self.timeout_total:g} s was reached"
+            if cur is not None and cur[0] == "cell":
+                self.load.setdefault(cur[1], f"{self.titles.get(cur[1])}: still running when {limit_text}")
+            self.notes.append(f"grading stopped: {limit_text}")
+            return False
+        if cur is None:  # died outside a cell or a test: a grader problem, not the notebook's
+            tail = "\n".join(run.stderr.strip().splitlines()[-5:])
+            why = run.fatal or (_ended(run) + (f"\n{tail}" if tail else ""))
+            self.notes.append(f"the grader could not run the tests: {why}")
+            return False
+        kind, key, limit = cur
+        if kind == "cell":
+            if run.killed == "item":
+                msg = (f"took longer than {limit:g} s to run and was stopped (an endless loop at the "
+                       "top level of the cell?); nothing of this cell was kept")
             else:
-                t = tests[key]
-                if run.killed == "item":
-                    status, msg = "timeout", (f"took longer than {t.timeout:g} s and was stopped (an endless "
-                                              "loop, or far too many steps?)")
-                else:
-                    status, msg = "error", _ended(run)
-                elapsed = time.monotonic() - run.started
-                results[key] = TestResult(name=t.name, points=t.points, status=status, message=msg,
-                                          hint=t.hint, description=t.description, duration=elapsed)
-                start = key + 1
-            if attempt > len(cells) + len(tests) + 2:  # cannot happen; a safety net
-                notes.append("grading stopped: too many restarts of the grading process")
-                break
+                msg = f"{_ended(run)}; nothing of this cell was kept"
+            self.load[key] = f"{self.titles.get(key)}: {msg}"
+            self.skip = sorted(set(self.skip) | {key})
+        else:
+            t = self.tests[key]
+            if run.killed == "item":
+                status, msg = "timeout", (f"took longer than {t.timeout:g} s and was stopped (an endless "
+                                          "loop, or far too many steps?)")
+            else:
+                status, msg = "error", _ended(run)
+            elapsed = time.monotonic() - run.started
+            self.results[key] = TestResult(name=t.name, points=t.points, status=status, message=msg,
+                                           hint=t.hint, description=t.description, duration=elapsed)
+            self.start = key + 1
+        return True
 
-    final = []
-    for i, t in enumerate(tests):
-        r = results.get(i)
-        if r is None:
-            why = notes[-1] if notes else "grading stopped before this test"
-            r = TestResult(name=t.name, points=t.points, status="not run", message=why,
-                           hint=t.hint, description=t.description)
-        final.append(r)
-    load_messages = [load[n] for n in sorted(load)]
-    return GradeReport(lesson=lid, notebook=str(p), tests=final, load_messages=load_messages, notes=notes,
-                       duration=time.monotonic() - t_start)
+    def final(self) -> list[TestResult]:
+        """A result per test; one that never ran scores 0 with the reason."""
+        out = []
+        for i, t in enumerate(self.tests):
+            r = self.results.get(i)
+            if r is None:
+                why = self.notes[-1] if self.notes else "grading stopped before this test"
+                r = TestResult(name=t.name, points=t.points, status="not run", message=why,
+                               hint=t.hint, description=t.description)
+            out.append(r)
+        return out
+
+    def load_messages(self) -> list[str]:
+        return [self.load[n] for n in sorted(self.load)]
