@@ -443,3 +443,34 @@ def test_cli_course_build_and_check(tmp_path, capsys):
     assert main(["course", "build", "--check", "--solutions", str(sol), "--lessons", str(les)]) == 2
     assert "00_demo.ipynb" in capsys.readouterr().err
     assert main(["course", "build", "--check", "--solutions", str(tmp_path / "none"), "--lessons", str(les)]) == 2
+
+
+# --------------------------------------------------------------------------------------------
+# the lesson from the notebook's metadata (issue 15)
+# --------------------------------------------------------------------------------------------
+
+
+def test_lesson_from_metadata():
+    from cse1.course.grading import lesson_from_metadata
+
+    assert lesson_from_metadata({"metadata": {"cse1": {"lesson": "07"}}}) == "07"
+    assert lesson_from_metadata({"metadata": {"cse1": {"generated_from": "03_hybrid_astar.ipynb"}}}) == "03"
+    assert lesson_from_metadata({"metadata": {"cse1": {"lesson": "7", "generated_from": "05_x.ipynb"}}}) == "05"
+    for nb in ({}, {"metadata": {}}, {"metadata": {"cse1": "03"}}, {"metadata": {"cse1": {"lesson": 3}}}, []):
+        assert lesson_from_metadata(nb) is None
+
+
+def test_a_renamed_student_notebook_is_graded_by_the_lesson_in_its_metadata(tmp_path):
+    root = Path(__file__).resolve().parents[2]
+    src = root / "lessons" / "00_mujoco_frames.ipynb"
+    nb = json.loads(src.read_text(encoding="utf-8"))
+    assert nb["metadata"]["cse1"]["lesson"] == "00"  # written by `cse1 course build`
+    renamed = tmp_path / "my homework.ipynb"
+    renamed.write_text(src.read_text(encoding="utf-8"), encoding="utf-8")
+    report = grade_notebook(renamed)
+    assert report.lesson == "00" and report.score == 0 and report.max_score > 0  # the stub: 0 of all
+
+
+def test_without_metadata_or_prefix_the_error_says_both(tmp_path):
+    with pytest.raises(ParameterError, match="no lesson in its metadata and no NN_ prefix"):
+        grade_notebook(write_nb(tmp_path / "homework.ipynb", [ex(ADD)]))

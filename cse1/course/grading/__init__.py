@@ -27,7 +27,7 @@ from cse1.course.grading.core import (
     lesson_module,
     tests_for,
 )
-from cse1.course.grading.notebook import exercise_cells, grade_notebook, lesson_from_filename
+from cse1.course.grading.notebook import exercise_cells, grade_notebook, lesson_from_filename, lesson_from_metadata
 
 __all__ = [
     "graded",
@@ -44,4 +44,5 @@ __all__ = [
     "lesson_module",
     "exercise_cells",
     "lesson_from_filename",
+    "lesson_from_metadata",
 ]

@@ -38,7 +38,7 @@ from cse1.course.grading.core import (
 )
 from cse1.errors import ParameterError
 
-__all__ = ["grade_notebook", "exercise_cells", "lesson_from_filename", "DEFAULT_LOAD_TIMEOUT"]
+__all__ = ["grade_notebook", "exercise_cells", "lesson_from_filename", "lesson_from_metadata", "DEFAULT_LOAD_TIMEOUT"]
 
 EXERCISE_TAG = "exercise"
 DEFAULT_LOAD_TIMEOUT = 20.0  # per exercise cell [s]
@@ -54,6 +54,21 @@ def lesson_from_filename(path) -> str | None:
     """The lesson id of a notebook named ``NN_name.ipynb`` (None if the name has no prefix)."""
     m = re.match(r"(\d\d)_", Path(path).name)
     return m.group(1) if m else None
+
+
+def lesson_from_metadata(nb: dict) -> str | None:
+    """The lesson id a notebook carries in its metadata (``metadata.cse1.lesson``, or the
+    ``NN_`` prefix of ``metadata.cse1.generated_from``, which ``cse1 course build`` writes into
+    every student notebook); None if it carries none."""
+    meta = nb.get("metadata") if isinstance(nb, dict) else None
+    md = meta.get("cse1") if isinstance(meta, dict) else None
+    if not isinstance(md, dict):
+        return None
+    lesson = md.get("lesson")
+    if isinstance(lesson, str) and re.fullmatch(r"\d\d", lesson):
+        return lesson
+    source = md.get("generated_from")
+    return lesson_from_filename(source) if isinstance(source, str) else None
 
 
 def _read_notebook(path: Path) -> dict:
@@ -301,10 +316,10 @@ def grade_notebook(path, lesson: str | None = None, *, timeout_total: float = 30
             raise ParameterError(f"grade_notebook: {what} must be a number > 0 [s], got {value!r}")
     nb = _read_notebook(p)
     if lesson is None:
-        lesson = lesson_from_filename(p)
+        lesson = lesson_from_metadata(nb) or lesson_from_filename(p)
         if lesson is None and module is None:
-            raise ParameterError(f"cannot tell the lesson of {p.name!r} from its name (expected NN_name.ipynb); "
-                                 "give the lesson (--lesson NN)")
+            raise ParameterError(f"cannot tell the lesson of {p.name!r}: no lesson in its metadata and no NN_ "
+                                 "prefix in its name (NN_name.ipynb); give the lesson (--lesson NN)")
     lid = lesson_id(lesson) if lesson is not None else "?"
     mod = lesson_module(lid, module)
     tests: list[GradedTest] = list(vars(mod).get("__graded_tests__", []))
