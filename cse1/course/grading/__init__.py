@@ -27,7 +27,12 @@ from cse1.course.grading.core import (
     lesson_module,
     tests_for,
 )
-from cse1.course.grading.notebook import exercise_cells, grade_notebook, lesson_from_filename, lesson_from_metadata
+from cse1.course.grading.notebook import (
+    exercise_cells,
+    grade_notebook,
+    lesson_from_filename,
+    lesson_from_metadata,
+)
 
 __all__ = [
     "graded",
