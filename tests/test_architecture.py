@@ -70,32 +70,22 @@ def edges(root: Path = ROOT) -> list[Edge]:
     return out
 
 
-def layer_rules() -> dict[str, set[str]]:
-    """{layer: layers it may import} from the table in docs/architecture.md."""
-    text = DOC.read_text(encoding="utf-8")
-    block = re.search(r"<!-- layers -->(.*?)<!-- /layers -->", text, re.S)
+def _table_rows() -> list[list[str]]:
+    """The rows (layer, modules, may import) of the <!-- layers --> table in docs/architecture.md."""
+    block = re.search(r"<!-- layers -->(.*?)<!-- /layers -->", DOC.read_text(encoding="utf-8"), re.S)
     assert block, "docs/architecture.md lacks its <!-- layers --> table"
-    rules = {}
-    for row in block.group(1).splitlines():
-        cells = [c.strip() for c in row.strip().strip("|").split("|")]
-        if len(cells) != 3 or not cells[0].startswith("`"):
-            continue
-        layer = cells[0].strip("`")
-        may = {c.strip().strip("`") for c in cells[2].split(",") if c.strip() and c.strip() != "—"}
-        rules[layer] = may
-    return rules
+    rows = [[c.strip() for c in row.strip().strip("|").split("|")] for row in block.group(1).splitlines()]
+    return [r for r in rows if len(r) == 3 and r[0].startswith("`")]
+
+
+def layer_rules() -> dict[str, set[str]]:
+    """{layer: layers it may import} (the table's last column)."""
+    return {r[0].strip("`"): set(re.findall(r"`([\w.]+)`", r[2])) for r in _table_rows()}
 
 
 def layer_members() -> dict[str, set[str]]:
-    """{layer: its modules} from the same table (the middle column)."""
-    text = DOC.read_text(encoding="utf-8")
-    block = re.search(r"<!-- layers -->(.*?)<!-- /layers -->", text, re.S).group(1)
-    out = {}
-    for row in block.splitlines():
-        cells = [c.strip() for c in row.strip().strip("|").split("|")]
-        if len(cells) == 3 and cells[0].startswith("`"):
-            out[cells[0].strip("`")] = set(re.findall(r"`([\w.]+)`", cells[1]))
-    return out
+    """{layer: its modules} (the table's middle column)."""
+    return {r[0].strip("`"): set(re.findall(r"`([\w.]+)`", r[1])) for r in _table_rows()}
 
 
 def layer_of(module: str) -> str:
